@@ -1,0 +1,1 @@
+//! waymaker-sac plugin.

@@ -1,0 +1,114 @@
+//! The agent interface, and a uniform-random agent.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::{Result, SeededRng};
+
+/// Scalar training metrics, by name (e.g. `"critic_loss"`).
+pub type Metrics = BTreeMap<String, f64>;
+
+/// One semi-MDP transition `(s, a, r, s', done, H)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Transition {
+    /// Observation before the action.
+    pub observation: Vec<f64>,
+    /// The normalized action in `[-1, 1]`.
+    pub action: Vec<f64>,
+    /// Reward (for a planner action, the aggregated sum along the path).
+    pub reward: f64,
+    /// Observation after the action.
+    pub next_observation: Vec<f64>,
+    /// The episode reached a terminal state (no bootstrapping).
+    pub terminated: bool,
+    /// The episode was cut by the horizon (bootstrapping continues).
+    pub truncated: bool,
+    /// Duration `H` in env steps (1 for a direct step); the critic target
+    /// discounts by `gamma^H`.
+    pub duration: usize,
+}
+
+/// A learning agent. Actions are normalized to `[-1, 1]`.
+pub trait Agent: Send {
+    /// Short name, e.g. `"sac"`.
+    fn name(&self) -> &str;
+    /// Action dimension.
+    fn action_dim(&self) -> usize;
+    /// Chooses an action; `explore` samples from the policy (and from the
+    /// warm-up distribution early on), otherwise the deterministic action.
+    fn act(&mut self, observation: &[f64], explore: bool) -> Vec<f64>;
+    /// Stores a transition.
+    fn observe(&mut self, transition: Transition);
+    /// Performs the scheduled learning updates; returns metrics when any
+    /// update ran.
+    fn update(&mut self) -> Result<Option<Metrics>>;
+    /// Writes the whole agent state (atomically) under `dir`.
+    fn save(&self, dir: &Path) -> Result<()>;
+    /// Restores the state written by [`Agent::save`].
+    fn load(&mut self, dir: &Path) -> Result<()>;
+}
+
+/// An agent's configuration, selectable in TOML by `type`.
+#[typetag::serde(tag = "type")]
+pub trait AgentConfig: std::fmt::Debug + Send + Sync {
+    /// Builds the agent for the given observation and action dimensions.
+    fn build(&self, observation_dim: usize, action_dim: usize, seed: u64)
+        -> Result<Box<dyn Agent>>;
+}
+
+/// Chooses actions uniformly in `[-1, 1]` and learns nothing: a baseline and
+/// a tool for tests and exploration plots.
+#[derive(Clone, Debug)]
+pub struct RandomAgent {
+    action_dim: usize,
+    rng: SeededRng,
+}
+
+impl RandomAgent {
+    /// A random agent with a seeded generator.
+    pub fn new(action_dim: usize, seed: u64) -> Self {
+        Self {
+            action_dim,
+            rng: SeededRng::seed_from_u64(seed),
+        }
+    }
+}
+
+impl Agent for RandomAgent {
+    fn name(&self) -> &str {
+        "random"
+    }
+    fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+    fn act(&mut self, _observation: &[f64], _explore: bool) -> Vec<f64> {
+        (0..self.action_dim)
+            .map(|_| self.rng.random_range(-1.0..=1.0))
+            .collect()
+    }
+    fn observe(&mut self, _transition: Transition) {}
+    fn update(&mut self) -> Result<Option<Metrics>> {
+        Ok(None)
+    }
+    fn save(&self, _dir: &Path) -> Result<()> {
+        Ok(())
+    }
+    fn load(&mut self, _dir: &Path) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Configuration of [`RandomAgent`] (`type = "random"`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomAgentConfig {}
+
+#[typetag::serde(name = "random")]
+impl AgentConfig for RandomAgentConfig {
+    fn build(&self, _obs: usize, action_dim: usize, seed: u64) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(RandomAgent::new(action_dim, seed)))
+    }
+}

@@ -1,0 +1,120 @@
+//! The one error type of waymaker and its plugins.
+
+use std::path::PathBuf;
+
+/// Result alias used across waymaker.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Every failure a user can reach: bad input, I/O, a planner or solver that
+/// could not deliver. Messages name the file, the field and what was expected.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A configuration value is wrong.
+    #[error("{file}: {field}: {message}")]
+    Config {
+        /// The file (or `<embedded>` / `<built-in>`) the value came from.
+        file: String,
+        /// Dotted path of the field, with a line number when known.
+        field: String,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A model or scene file (URDF, scene JSON, path file) is malformed.
+    #[error("{file}: {element}: {message}")]
+    Model {
+        /// The file.
+        file: String,
+        /// The element (URDF tag, JSON key) that is wrong.
+        element: String,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// An argument passed to a function is outside its domain.
+    #[error("invalid input: {0}")]
+    InvalidInput(String),
+    /// A dimension mismatch between two parts of the pipeline.
+    #[error("dimension mismatch in {context}: expected {expected}, got {got}")]
+    Dimension {
+        /// Where the mismatch was found.
+        context: String,
+        /// The expected length.
+        expected: usize,
+        /// The length received.
+        got: usize,
+    },
+    /// A numerical solver failed.
+    #[error("solver failed: {0}")]
+    Solver(String),
+    /// A checkpoint is missing, corrupt or does not match the configuration.
+    #[error("checkpoint {}: {message}", path.display())]
+    Checkpoint {
+        /// The checkpoint file or directory.
+        path: PathBuf,
+        /// What was wrong.
+        message: String,
+    },
+    /// The simulator failed.
+    #[error("simulation: {0}")]
+    Simulation(String),
+    /// A backend (e.g. libtorch) reported an error.
+    #[error("backend: {0}")]
+    Backend(String),
+}
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// An [`Error::Config`].
+    pub fn config(
+        file: impl Into<String>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Config {
+            file: file.into(),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// An [`Error::Model`].
+    pub fn model(
+        file: impl Into<String>,
+        element: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Model {
+            file: file.into(),
+            element: element.into(),
+            message: message.into(),
+        }
+    }
+
+    /// Checks that `got == expected`, naming `context` otherwise.
+    pub fn check_dim(context: &str, expected: usize, got: usize) -> Result<()> {
+        if expected == got {
+            Ok(())
+        } else {
+            Err(Error::Dimension {
+                context: context.to_string(),
+                expected,
+                got,
+            })
+        }
+    }
+}

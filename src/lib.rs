@@ -1,0 +1,83 @@
+//! # waymaker
+//!
+//! Motion-planner-augmented action spaces for reinforcement learning, after
+//! Yamada et al., *Motion Planner Augmented Action Spaces for Reinforcement
+//! Learning*.
+//!
+//! The policy outputs a joint-space displacement `a`. An [`ActionRouter`]
+//! decides whether `a` is executed directly as one simulator step or whether
+//! `g = q + a` becomes a goal for a [`Planner`]; a planned path is
+//! time-parameterized by a [`TimeParameterizer`], executed sample by sample,
+//! and its rewards are folded into one semi-MDP transition of duration `H`.
+//! [`AugmentedEnv`] is that loop (the paper's Algorithm 1) as a reusable,
+//! Gymnasium-like environment.
+//!
+//! This crate holds the traits, the environment, the routers, the action
+//! mappings, the config registry and the experiment loop. Implementations
+//! (planners, simulators, agents, parameterizers) live in plugin crates.
+//!
+//! ```
+//! use waymaker::prelude::*;
+//! use waymaker::testing::{PointRobotSim, StraightLinePlanner, FixedStepParameterizer};
+//!
+//! let sim = PointRobotSim::builder().build();
+//! let mut env = AugmentedEnv::builder(Box::new(sim))
+//!     .planner(Box::new(StraightLinePlanner))
+//!     .time_parameterizer(Box::new(FixedStepParameterizer::new(0.05)))
+//!     .router(Box::new(NormThreshold { eta: 0.1 }))
+//!     .build()
+//!     .unwrap();
+//! let obs = env.reset(7);
+//! assert_eq!(obs.len(), env.observation_dim());
+//! let step = env.step(&[0.3, 0.0]).unwrap();
+//! assert!(step.info.planned && step.duration > 1);
+//! ```
+#![warn(missing_docs)]
+
+pub mod action_mapping;
+pub mod agent;
+pub mod augmented_env;
+pub mod config;
+pub mod counters;
+pub mod error;
+pub mod path;
+pub mod planner;
+pub mod rng;
+pub mod router;
+pub mod simulator;
+pub mod space;
+pub mod testing;
+pub mod timing;
+pub mod validity;
+
+pub use action_mapping::ActionMapping;
+pub use agent::{Agent, AgentConfig, Metrics, RandomAgent, Transition};
+pub use augmented_env::{
+    AugmentedEnv, AugmentedEnvBuilder, AugmentedEnvSettings, AugmentedInfo, AugmentedStep,
+    ExecutedSample, InvalidTargetHandling, PlannerFailureHandling, RewardAggregation,
+};
+pub use counters::Counters;
+pub use error::{Error, Result};
+pub use path::JointPath;
+pub use planner::{
+    Planner, PlannerConfig, PlannerOutcome, PlannerStats, PlannerStatus, PlanningBudget,
+    PlanningProblem,
+};
+pub use rng::SeededRng;
+pub use router::{ActionRouter, AlwaysPlan, GatedThreshold, NeverPlan, NormThreshold, Route};
+pub use simulator::{Simulator, StepInfo, StepOutcome, TaskConfig};
+pub use space::JointLimits;
+pub use timing::{MotionLimits, TimeParameterizer, TimeParameterizerConfig, Trajectory};
+pub use validity::{DiscreteMotionValidator, MotionCheck, MotionValidator, StateValidityChecker};
+
+/// Everything a plugin or an experiment usually needs, in one import.
+pub mod prelude {
+    pub use crate::{
+        ActionMapping, ActionRouter, Agent, AgentConfig, AlwaysPlan, AugmentedEnv,
+        AugmentedEnvSettings, AugmentedStep, DiscreteMotionValidator, Error, GatedThreshold,
+        JointLimits, JointPath, MotionCheck, MotionLimits, MotionValidator, NeverPlan,
+        NormThreshold, Planner, PlannerConfig, PlannerOutcome, PlannerStatus, PlanningBudget,
+        PlanningProblem, Result, Route, SeededRng, Simulator, StateValidityChecker, StepOutcome,
+        TaskConfig, TimeParameterizer, TimeParameterizerConfig, Trajectory, Transition,
+    };
+}
