@@ -125,3 +125,6 @@ impl ActionMapping {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -93,10 +93,26 @@ impl Agent for RandomAgent {
     fn update(&mut self) -> Result<Option<Metrics>> {
         Ok(None)
     }
-    fn save(&self, _dir: &Path) -> Result<()> {
-        Ok(())
+    fn save(&self, dir: &Path) -> Result<()> {
+        let state = serde_json::to_vec(&(self.action_dim, &self.rng))
+            .map_err(|e| crate::Error::InvalidInput(e.to_string()))?;
+        crate::io::write_atomic(&dir.join("random_agent.json"), &state)
     }
-    fn load(&mut self, _dir: &Path) -> Result<()> {
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        let path = dir.join("random_agent.json");
+        let bytes = std::fs::read(&path).map_err(|e| crate::Error::io(&path, e))?;
+        let (dim, rng): (usize, SeededRng) =
+            serde_json::from_slice(&bytes).map_err(|e| crate::Error::Checkpoint {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        if dim != self.action_dim {
+            return Err(crate::Error::Checkpoint {
+                path,
+                message: format!("action dimension {dim}, expected {}", self.action_dim),
+            });
+        }
+        self.rng = rng;
         Ok(())
     }
 }

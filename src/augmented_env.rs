@@ -176,8 +176,10 @@ pub struct AugmentedInfo {
 pub struct AugmentedStep {
     /// Observation after the action.
     pub observation: Vec<f64>,
-    /// Aggregated reward.
+    /// Aggregated reward (the semi-MDP reward the agent learns from).
     pub reward: f64,
+    /// Plain sum of the per-step rewards (for episode returns).
+    pub undiscounted_reward: f64,
     /// A terminal state was reached.
     pub terminated: bool,
     /// The horizon cut the episode.
@@ -245,6 +247,7 @@ impl AugmentedEnvBuilder {
     pub fn build(self) -> Result<AugmentedEnv> {
         self.settings.validate()?;
         self.mapping.validate()?;
+        self.router.validate()?;
         let can_plan = self.router.may_plan();
         if can_plan && (self.planner.is_none() || self.parameterizer.is_none()) {
             return Err(Error::config(
@@ -363,6 +366,7 @@ impl AugmentedEnv {
         Ok(AugmentedStep {
             observation: self.sim.observation(),
             reward: out.reward,
+            undiscounted_reward: out.reward,
             terminated: out.terminated,
             truncated: out.truncated,
             duration: 1,
@@ -474,6 +478,7 @@ impl AugmentedEnv {
             self.counters.straight_line_actions += 1;
         }
         let mut reward = 0.0;
+        let mut undiscounted_reward = 0.0;
         let mut discount = 1.0;
         let mut last = StepOutcome::default();
         let mut recorded = Vec::new();
@@ -482,6 +487,7 @@ impl AugmentedEnv {
             last = self.sim.step(sample)?;
             executed += 1;
             reward += discount * last.reward;
+            undiscounted_reward += last.reward;
             if self.settings.reward_aggregation == RewardAggregation::Discounted {
                 discount *= self.settings.gamma;
             }
@@ -510,6 +516,7 @@ impl AugmentedEnv {
         Ok(AugmentedStep {
             observation: self.sim.observation(),
             reward,
+            undiscounted_reward,
             terminated: last.terminated,
             truncated: last.truncated,
             duration: executed,
@@ -565,6 +572,7 @@ impl AugmentedEnv {
         };
         let mut step = self.direct_step(&step_target, Route::Plan)?;
         step.reward += self.settings.failure_penalty;
+        step.undiscounted_reward += self.settings.failure_penalty;
         step.info.planner_status = Some(status);
         step.info.planner_failed = true;
         step.info.planning_time_s = planning_time_s;
@@ -573,3 +581,6 @@ impl AugmentedEnv {
         Ok(step)
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -40,6 +40,8 @@ pub mod augmented_env;
 pub mod config;
 pub mod counters;
 pub mod error;
+pub mod experiment;
+pub mod io;
 pub mod path;
 pub mod planner;
 pub mod rng;

@@ -32,6 +32,10 @@ pub trait ActionRouter: std::fmt::Debug + Send + Sync {
     fn may_plan(&self) -> bool {
         true
     }
+    /// Checks the parameters; errors name the field.
+    fn validate(&self) -> crate::Result<()> {
+        Ok(())
+    }
 }
 
 /// The paper's rule: plan when `||a||_inf > eta`.
@@ -57,6 +61,17 @@ impl Default for NormThreshold {
 
 #[typetag::serde(name = "norm_threshold")]
 impl ActionRouter for NormThreshold {
+    fn validate(&self) -> crate::Result<()> {
+        if self.eta > 0.0 && self.eta.is_finite() {
+            Ok(())
+        } else {
+            Err(crate::Error::config(
+                "<config>",
+                "router.eta",
+                format!("eta = {} must be a finite value > 0", self.eta),
+            ))
+        }
+    }
     fn route(&self, _action: &[f64], displacement: &[f64]) -> Route {
         if linf_norm(displacement) > self.eta {
             Route::Plan
@@ -112,6 +127,17 @@ pub struct GatedThreshold {
 
 #[typetag::serde(name = "gated")]
 impl ActionRouter for GatedThreshold {
+    fn validate(&self) -> crate::Result<()> {
+        if (-1.0..1.0).contains(&self.threshold) {
+            Ok(())
+        } else {
+            Err(crate::Error::config(
+                "<config>",
+                "router.threshold",
+                format!("threshold = {} must lie in [-1, 1)", self.threshold),
+            ))
+        }
+    }
     fn route(&self, action: &[f64], _: &[f64]) -> Route {
         match action.last() {
             Some(&g) if g > self.threshold => Route::Plan,

@@ -391,3 +391,84 @@ impl TimeParameterizer for FixedStepParameterizer {
         })
     }
 }
+
+/// Configuration of [`PointRobotSim`] (`type = "point-robot"`): a tutorial
+/// and test task that needs no physics engine.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PointRobotTask {
+    /// Use the default wall (`true`) or an empty world.
+    pub wall: bool,
+    /// Sample a random goal at each reset.
+    pub random_goal: bool,
+    /// Episode length in env steps.
+    pub horizon: usize,
+    /// Largest move per step.
+    pub max_step: f64,
+}
+
+impl Default for PointRobotTask {
+    fn default() -> Self {
+        Self {
+            wall: true,
+            random_goal: false,
+            horizon: 100,
+            max_step: 0.1,
+        }
+    }
+}
+
+#[typetag::serde(name = "point-robot")]
+impl crate::TaskConfig for PointRobotTask {
+    fn build(&self) -> Result<Box<dyn Simulator>> {
+        if self.horizon == 0 || !(self.max_step > 0.0) {
+            return Err(crate::Error::config(
+                "<config>",
+                "task",
+                "point-robot needs horizon > 0 and max_step > 0",
+            ));
+        }
+        let mut b = PointRobotSim::builder()
+            .random_goal(self.random_goal)
+            .horizon(self.horizon)
+            .max_step(self.max_step);
+        if !self.wall {
+            b = b.boxes(vec![]);
+        }
+        Ok(Box::new(b.build()))
+    }
+}
+
+/// Configuration of [`StraightLinePlanner`] (`type = "straight_line"`).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StraightLinePlannerConfig {}
+
+#[typetag::serde(name = "straight_line")]
+impl crate::PlannerConfig for StraightLinePlannerConfig {
+    fn build(&self) -> Result<Box<dyn Planner>> {
+        Ok(Box::new(StraightLinePlanner))
+    }
+}
+
+/// Configuration of [`FixedStepParameterizer`] (`type = "fixed_step"`).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedStepParameterizerConfig {
+    /// Joint-space distance between samples.
+    pub max_step: f64,
+}
+
+#[typetag::serde(name = "fixed_step")]
+impl crate::TimeParameterizerConfig for FixedStepParameterizerConfig {
+    fn build(&self) -> Result<Box<dyn TimeParameterizer>> {
+        if !(self.max_step > 0.0) {
+            return Err(crate::Error::config(
+                "<config>",
+                "time_parameterizer.max_step",
+                "expected a value > 0",
+            ));
+        }
+        Ok(Box::new(FixedStepParameterizer::new(self.max_step)))
+    }
+}

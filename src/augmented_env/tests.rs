@@ -1,0 +1,354 @@
+//! Tests of Algorithm 1 on the point robot among boxes.
+
+use super::*;
+use crate::testing::{FixedStepParameterizer, PointRobotSim, ScriptedPlanner, StraightLinePlanner};
+use crate::{AlwaysPlan, GatedThreshold, NeverPlan};
+
+const STEP: f64 = 0.05;
+
+fn sim_at(start: [f64; 2]) -> PointRobotSim {
+    PointRobotSim::builder()
+        .start(start)
+        .start_noise(0.0)
+        .build()
+}
+
+fn env_with(
+    sim: PointRobotSim,
+    planner: Box<dyn Planner>,
+    router: Box<dyn ActionRouter>,
+    settings: AugmentedEnvSettings,
+) -> AugmentedEnv {
+    AugmentedEnv::builder(Box::new(sim))
+        .planner(planner)
+        .time_parameterizer(Box::new(FixedStepParameterizer::new(STEP)))
+        .router(router)
+        .action_mapping(ActionMapping::Linear { action_range: 2.0 })
+        .settings(settings)
+        .build()
+        .expect("valid env")
+}
+
+fn default_env(start: [f64; 2]) -> AugmentedEnv {
+    env_with(
+        sim_at(start),
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        AugmentedEnvSettings::default(),
+    )
+}
+
+fn q(env: &AugmentedEnv) -> Vec<f64> {
+    env.simulator().joint_positions()
+}
+
+fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+#[test]
+fn a_small_action_is_one_direct_step() {
+    let mut env = default_env([-0.8, 0.0]);
+    env.reset(1);
+    // 0.02 * A(2) = 0.04 <= eta
+    let s = env.step(&[0.02, -0.01]).unwrap();
+    assert_eq!(s.duration, 1);
+    assert!(!s.info.planned);
+    assert_eq!(s.info.route, Route::Direct);
+    assert!(close(&q(&env), &[-0.76, -0.02], 1e-12));
+    let dist = ((-0.76f64 - 0.8).powi(2) + 0.02f64.powi(2)).sqrt();
+    assert!((s.reward + dist).abs() < 1e-12);
+    assert_eq!(env.counters().env_steps, 1);
+    assert_eq!(env.counters().policy_interactions, 1);
+}
+
+#[test]
+fn a_planner_step_lasts_h_steps_and_sums_discounted_rewards() {
+    for aggregation in [RewardAggregation::Discounted, RewardAggregation::Sum] {
+        let settings = AugmentedEnvSettings {
+            reward_aggregation: aggregation,
+            gamma: 0.9,
+            ..Default::default()
+        };
+        let mut env = env_with(
+            sim_at([-0.8, 0.0]),
+            Box::new(StraightLinePlanner),
+            Box::new(NormThreshold { eta: 0.1 }),
+            settings,
+        );
+        env.reset(1);
+        // displacement (0.4, 0.4): length 0.566 -> 12 samples of <= 0.05
+        let s = env.step(&[0.2, 0.2]).unwrap();
+        assert!(s.info.planned && s.info.straight_line);
+        assert_eq!(s.duration, 12);
+        assert_eq!(s.info.samples.len(), 12);
+        assert!(close(&q(&env), &[-0.4, 0.4], 1e-12));
+        // Replay the same targets on a fresh simulator to get each reward.
+        let mut sim = sim_at([-0.8, 0.0]);
+        sim.reset(1);
+        let mut expected = 0.0;
+        let mut discount = 1.0;
+        for k in 1..=12 {
+            let t = k as f64 / 12.0;
+            let r = sim.step(&[-0.8 + 0.4 * t, 0.4 * t]).unwrap().reward;
+            assert!((r - s.info.samples[k - 1].reward).abs() < 1e-12);
+            expected += discount * r;
+            if aggregation == RewardAggregation::Discounted {
+                discount *= 0.9;
+            }
+        }
+        assert!((s.reward - expected).abs() < 1e-9, "{aggregation:?}");
+        assert_eq!(env.counters().env_steps, 12);
+        assert_eq!(env.counters().policy_interactions, 1);
+    }
+}
+
+#[test]
+fn the_planner_is_called_only_when_the_straight_line_is_blocked() {
+    let planner = ScriptedPlanner::via(vec![vec![-0.4, 0.7], vec![0.4, 0.7]]);
+    let calls = planner.calls.clone();
+    let mut env = env_with(
+        sim_at([-0.8, 0.0]),
+        Box::new(planner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        AugmentedEnvSettings::default(),
+    );
+    env.reset(1);
+    let free = env.step(&[0.1, 0.1]).unwrap();
+    assert!(free.info.straight_line);
+    assert_eq!(*calls.lock().unwrap(), 0);
+    // Across the wall: the straight line is blocked, the planner goes around.
+    let s = env.step(&[0.75, -0.1]).unwrap();
+    assert_eq!(*calls.lock().unwrap(), 1);
+    assert!(!s.info.straight_line && !s.info.planner_failed);
+    assert_eq!(s.info.planner_status, Some(PlannerStatus::ExactSolution));
+    assert!(close(&q(&env), &[0.9, 0.0], 1e-12), "{:?}", q(&env));
+    assert!(s.duration > 30);
+    assert_eq!(env.counters().straight_line_actions, 1);
+}
+
+#[test]
+fn an_invalid_target_backs_off_toward_q() {
+    let mut env = default_env([-0.5, 0.0]);
+    env.reset(1);
+    // g = (0, 0) is inside the wall [-0.2, 0.2] x [-0.5, 0.5].
+    let s = env.step(&[0.25, 0.0]).unwrap();
+    assert_eq!(s.info.backoff_tries, 6);
+    let g = s.info.target.clone().unwrap();
+    assert!(close(&g, &[-0.24, 0.0], 1e-12), "{g:?}");
+    assert!(close(&q(&env), &[-0.24, 0.0], 1e-12));
+    assert!(!s.info.planner_failed);
+}
+
+#[test]
+fn an_invalid_target_fails_when_back_off_is_off_or_exhausted() {
+    for handling in [
+        InvalidTargetHandling::Fail,
+        InvalidTargetHandling::BackOff {
+            step: 0.04,
+            max_tries: 3,
+        },
+    ] {
+        let settings = AugmentedEnvSettings {
+            invalid_target: handling,
+            ..Default::default()
+        };
+        let mut env = env_with(
+            sim_at([-0.5, 0.0]),
+            Box::new(StraightLinePlanner),
+            Box::new(NormThreshold { eta: 0.1 }),
+            settings,
+        );
+        env.reset(1);
+        let s = env.step(&[0.25, 0.0]).unwrap();
+        assert!(s.info.planner_failed);
+        assert_eq!(s.info.planner_status, Some(PlannerStatus::InvalidGoal));
+        assert_eq!(s.duration, 1);
+        assert!(close(&q(&env), &[-0.5, 0.0], 1e-12));
+        assert_eq!(env.counters().planner_failures, 1);
+    }
+}
+
+#[test]
+fn a_planner_failure_costs_one_step_and_is_reported() {
+    let settings = AugmentedEnvSettings {
+        failure_penalty: -5.0,
+        ..Default::default()
+    };
+    let mut env = env_with(
+        sim_at([-0.8, 0.0]),
+        Box::new(ScriptedPlanner::failing(PlannerStatus::Timeout)),
+        Box::new(NormThreshold { eta: 0.1 }),
+        settings,
+    );
+    env.reset(1);
+    let s = env.step(&[0.8, 0.0]).unwrap();
+    assert!(s.info.planner_failed && s.info.planned);
+    assert_eq!(s.info.planner_status, Some(PlannerStatus::Timeout));
+    assert_eq!(s.duration, 1);
+    assert!(close(&q(&env), &[-0.8, 0.0], 1e-12));
+    assert!((s.reward - (-1.6 - 5.0)).abs() < 1e-12);
+    assert_eq!(env.counters().env_steps, 1);
+
+    let settings = AugmentedEnvSettings {
+        planner_failure: PlannerFailureHandling::ClippedStep { max_step: 0.05 },
+        ..Default::default()
+    };
+    let mut env = env_with(
+        sim_at([-0.8, 0.0]),
+        Box::new(ScriptedPlanner::failing(PlannerStatus::NoSolution)),
+        Box::new(NormThreshold { eta: 0.1 }),
+        settings,
+    );
+    env.reset(1);
+    let s = env.step(&[0.8, 0.0]).unwrap();
+    assert!(s.info.planner_failed);
+    assert!(close(&q(&env), &[-0.75, 0.0], 1e-12));
+}
+
+#[test]
+fn an_episode_that_ends_mid_path_stops_the_path() {
+    // The goal (0.8, 0) lies on the way from (0.3, 0) to (1.0, 0).
+    let mut env = env_with(
+        PointRobotSim::builder()
+            .start([0.3, 0.0])
+            .start_noise(0.0)
+            .goal_tolerance(0.06)
+            .boxes(vec![])
+            .build(),
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        AugmentedEnvSettings::default(),
+    );
+    env.reset(1);
+    let s = env.step(&[0.35, 0.0]).unwrap();
+    assert!(s.terminated && s.info.success);
+    assert_eq!(s.duration, 9); // 0.3 + 9 * 0.05 = 0.75, within 0.06 of 0.8
+    assert!(close(&q(&env), &[0.75, 0.0], 1e-9));
+
+    // Truncation by the horizon also stops the path.
+    let mut env = env_with(
+        PointRobotSim::builder()
+            .start([-0.8, 0.0])
+            .start_noise(0.0)
+            .horizon(5)
+            .build(),
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        AugmentedEnvSettings::default(),
+    );
+    env.reset(1);
+    let s = env.step(&[0.0, 0.4]).unwrap();
+    assert!(s.truncated && !s.terminated);
+    assert_eq!(s.duration, 5);
+}
+
+#[test]
+fn each_router_routes_as_documented() {
+    // AlwaysPlan: even a tiny action goes through the planning pipeline.
+    let mut env = env_with(
+        sim_at([-0.8, 0.0]),
+        Box::new(StraightLinePlanner),
+        Box::new(AlwaysPlan),
+        AugmentedEnvSettings::default(),
+    );
+    env.reset(1);
+    let s = env.step(&[0.01, 0.0]).unwrap();
+    assert!(s.info.planned && s.info.straight_line);
+
+    // NeverPlan: a large action is one direct step (the robot moves at most
+    // its per-step limit), and no planner is needed to build the env.
+    let mut env = AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
+        .router(Box::new(NeverPlan))
+        .build()
+        .unwrap();
+    env.reset(1);
+    let s = env.step(&[0.5, 0.0]).unwrap();
+    assert!(!s.info.planned);
+    assert_eq!(s.duration, 1);
+    assert!(close(&q(&env), &[-0.7, 0.0], 1e-12));
+
+    // Gated: the extra (last) dimension decides.
+    let mut env = env_with(
+        sim_at([-0.8, 0.0]),
+        Box::new(StraightLinePlanner),
+        Box::new(GatedThreshold { threshold: 0.0 }),
+        AugmentedEnvSettings::default(),
+    );
+    env.reset(1);
+    assert_eq!(env.action_dim(), 3);
+    assert!(env.step(&[0.0, 0.2, 0.5]).unwrap().info.planned);
+    assert!(!env.step(&[0.0, 0.2, -0.5]).unwrap().info.planned);
+    assert!(env.step(&[0.0, 0.2]).is_err());
+
+    // NormThreshold: strictly greater than eta plans.
+    let r = NormThreshold { eta: 0.1 };
+    assert_eq!(r.route(&[], &[0.1, -0.1]), Route::Direct);
+    assert_eq!(r.route(&[], &[0.1, -0.1000001]), Route::Plan);
+}
+
+#[test]
+fn both_action_mappings_reach_the_env() {
+    let mapping = ActionMapping::Piecewise {
+        omega: 0.5,
+        eta: 0.1,
+        action_range: 1.0,
+    };
+    let mut env = AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
+        .planner(Box::new(StraightLinePlanner))
+        .time_parameterizer(Box::new(FixedStepParameterizer::new(STEP)))
+        .action_mapping(mapping)
+        .build()
+        .unwrap();
+    env.reset(1);
+    // |a| = 0.5 = omega -> displacement exactly eta: direct.
+    let s = env.step(&[0.5, 0.0]).unwrap();
+    assert!(!s.info.planned);
+    assert!(close(&q(&env), &[-0.7, 0.0], 1e-12));
+    // 0.75 -> 0.1 + 0.5 * 0.9 = 0.55: planned, straight line.
+    let s = env.step(&[0.0, 0.75]).unwrap();
+    assert!(s.info.planned);
+    assert!(close(&q(&env), &[-0.7, 0.55], 1e-12));
+}
+
+#[test]
+fn a_planning_router_without_a_planner_is_a_config_error() {
+    let err = AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
+        .build()
+        .err()
+        .expect("must fail");
+    assert!(err.to_string().contains("planner"), "{err}");
+}
+
+#[test]
+fn bad_actions_are_errors_not_panics() {
+    let mut env = default_env([-0.8, 0.0]);
+    env.reset(1);
+    assert!(matches!(env.step(&[0.1]), Err(Error::Dimension { .. })));
+    assert!(matches!(
+        env.step(&[f64::NAN, 0.0]),
+        Err(Error::InvalidInput(_))
+    ));
+    let bad = AugmentedEnvSettings {
+        gamma: 1.5,
+        ..Default::default()
+    };
+    assert!(AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
+        .router(Box::new(NeverPlan))
+        .settings(bad)
+        .build()
+        .is_err());
+}
+
+#[test]
+fn the_same_seed_replays_the_same_episode() {
+    let run = || {
+        let mut env = default_env([-0.8, 0.0]);
+        let mut obs = env.reset(42);
+        for a in [[0.3, 0.2], [0.01, 0.0], [-0.2, 0.3]] {
+            obs.extend(env.step(&a).unwrap().observation);
+        }
+        obs
+    };
+    assert_eq!(run(), run());
+}

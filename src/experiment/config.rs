@@ -1,0 +1,190 @@
+//! The experiment configuration.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::experiment::TrajectoryReuse;
+use crate::{
+    ActionMapping, ActionRouter, Agent, AgentConfig, AugmentedEnv, AugmentedEnvSettings, Error,
+    PlannerConfig, Result, TaskConfig, TimeParameterizerConfig,
+};
+
+/// When to stop, evaluate and checkpoint, in environment steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Schedule {
+    /// Training stops after this many env steps (the episode in progress is
+    /// finished).
+    pub total_env_steps: u64,
+    /// Evaluate the deterministic policy every this many env steps.
+    #[serde(default = "Schedule::default_eval_interval")]
+    pub eval_interval: u64,
+    /// Episodes per evaluation.
+    #[serde(default = "Schedule::default_eval_episodes")]
+    pub eval_episodes: usize,
+    /// Write a checkpoint every this many env steps.
+    #[serde(default = "Schedule::default_checkpoint_interval")]
+    pub checkpoint_interval: u64,
+    /// Record end-effector positions for the first this many env steps
+    /// (the exploration plot, the paper's Fig. 5).
+    #[serde(default = "Schedule::default_trace_env_steps")]
+    pub trace_env_steps: u64,
+}
+
+impl Schedule {
+    fn default_eval_interval() -> u64 {
+        10_000
+    }
+    fn default_eval_episodes() -> usize {
+        10
+    }
+    fn default_checkpoint_interval() -> u64 {
+        50_000
+    }
+    fn default_trace_env_steps() -> u64 {
+        100_000
+    }
+}
+
+/// One experiment, as data. Every plugin part is chosen by its `type`.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Run name; runs go to `<output_dir>/<name>/<seed>/`.
+    pub name: String,
+    /// Seeds to run (`train` uses the first unless `--seed` is given).
+    #[serde(default = "ExperimentConfig::default_seeds")]
+    pub seeds: Vec<u64>,
+    /// Where run directories are created.
+    #[serde(default = "ExperimentConfig::default_output_dir")]
+    pub output_dir: PathBuf,
+    /// The simulated task.
+    pub task: Box<dyn TaskConfig>,
+    /// The motion planner (needed unless the router never plans).
+    #[serde(default)]
+    pub planner: Option<Box<dyn PlannerConfig>>,
+    /// The time parameterizer (needed unless the router never plans).
+    #[serde(default)]
+    pub time_parameterizer: Option<Box<dyn TimeParameterizerConfig>>,
+    /// Direct step or planner call, per action.
+    pub router: Box<dyn ActionRouter>,
+    /// Policy output to joint displacement.
+    #[serde(default)]
+    pub action_mapping: ActionMapping,
+    /// Settings of the augmented environment.
+    #[serde(default)]
+    pub env: AugmentedEnvSettings,
+    /// MoPA-RL's trajectory reuse (off when absent).
+    #[serde(default)]
+    pub trajectory_reuse: Option<TrajectoryReuse>,
+    /// The learning agent.
+    pub agent: Box<dyn AgentConfig>,
+    /// Stop, evaluation and checkpoint schedule.
+    pub schedule: Schedule,
+}
+
+impl ExperimentConfig {
+    fn default_seeds() -> Vec<u64> {
+        vec![0]
+    }
+    fn default_output_dir() -> PathBuf {
+        PathBuf::from("runs")
+    }
+
+    /// Parses a config from TOML text; `origin` names the file in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
+        let config: Self = crate::config::from_toml_str(text, origin)?;
+        config.validate().map_err(|e| match e {
+            Error::Config { field, message, .. } => Error::config(origin, field, message),
+            other => other,
+        })?;
+        Ok(config)
+    }
+
+    /// Reads a config file.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The config as TOML (the resolved config written into run directories).
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| Error::InvalidInput(format!("serializing config: {e}")))
+    }
+
+    /// Checks values that types cannot express; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
+        if self.name.trim().is_empty() {
+            return err("name", "expected a non-empty run name");
+        }
+        if self.seeds.is_empty() {
+            return err("seeds", "expected at least one seed");
+        }
+        if self.schedule.total_env_steps == 0 {
+            return err("schedule.total_env_steps", "expected a value > 0");
+        }
+        if self.schedule.eval_interval == 0 {
+            return err("schedule.eval_interval", "expected a value > 0");
+        }
+        if self.schedule.checkpoint_interval == 0 {
+            return err("schedule.checkpoint_interval", "expected a value > 0");
+        }
+        self.env.validate()?;
+        self.action_mapping.validate()?;
+        self.router.validate()?;
+        if let Some(reuse) = &self.trajectory_reuse {
+            reuse.validate()?;
+        }
+        if self.router.may_plan() {
+            if self.planner.is_none() {
+                return err(
+                    "planner",
+                    "the router can plan, so a [planner] table is required",
+                );
+            }
+            if self.time_parameterizer.is_none() {
+                return err(
+                    "time_parameterizer",
+                    "the router can plan, so a [time_parameterizer] table is required",
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Builds the augmented environment.
+    pub fn build_env(&self) -> Result<AugmentedEnv> {
+        let sim = self.task.build()?;
+        let mut builder = AugmentedEnv::builder(sim)
+            .router(clone_router(self.router.as_ref())?)
+            .action_mapping(self.action_mapping)
+            .settings(self.env.clone());
+        if let Some(p) = &self.planner {
+            builder = builder.planner(p.build()?);
+        }
+        if let Some(t) = &self.time_parameterizer {
+            builder = builder.time_parameterizer(t.build()?);
+        }
+        builder.build()
+    }
+
+    /// Builds the agent for `env`.
+    pub fn build_agent(&self, env: &AugmentedEnv, seed: u64) -> Result<Box<dyn Agent>> {
+        self.agent
+            .build(env.observation_dim(), env.action_dim(), seed)
+    }
+
+    /// The run directory of `seed`: `<output_dir>/<name>/<seed>`.
+    pub fn run_dir(&self, seed: u64) -> PathBuf {
+        self.output_dir.join(&self.name).join(seed.to_string())
+    }
+}
+
+/// Routers are small data; a copy goes into each environment.
+fn clone_router(router: &dyn ActionRouter) -> Result<Box<dyn ActionRouter>> {
+    let value =
+        serde_json::to_value(router).map_err(|e| Error::InvalidInput(format!("router: {e}")))?;
+    serde_json::from_value(value).map_err(|e| Error::InvalidInput(format!("router: {e}")))
+}

@@ -1,0 +1,166 @@
+//! Trainer tests on the point robot with the random agent.
+
+use super::*;
+use crate::Error;
+
+const CONFIG: &str = r#"
+name = "point"
+seeds = [3]
+
+[task]
+type = "point-robot"
+horizon = 50
+
+[planner]
+type = "straight_line"
+
+[time_parameterizer]
+type = "fixed_step"
+max_step = 0.05
+
+[router]
+type = "norm_threshold"
+eta = 0.1
+
+[action_mapping]
+type = "linear"
+action_range = 0.5
+
+[trajectory_reuse]
+max_segments = 5
+
+[agent]
+type = "random"
+
+[schedule]
+total_env_steps = 2000
+eval_interval = 500
+eval_episodes = 3
+checkpoint_interval = 700
+trace_env_steps = 1500
+"#;
+
+fn config() -> ExperimentConfig {
+    ExperimentConfig::from_toml_str(CONFIG, "test.toml").unwrap()
+}
+
+struct StopAfter(u64, u64);
+
+impl TrainObserver for StopAfter {
+    fn on_episode(&mut self, _: &EpisodeRecord) {
+        self.1 += 1;
+    }
+    fn stop_requested(&self) -> bool {
+        self.1 >= self.0
+    }
+}
+
+fn strip_wall(mut rows: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
+    for r in &mut rows {
+        r.wall_time_s = 0.0;
+        r.planning_time_s = 0.0;
+    }
+    rows
+}
+
+#[test]
+fn a_run_writes_metrics_checkpoint_and_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = Trainer::new(config(), 3, dir.path()).unwrap();
+    let state = t.run(&mut ()).unwrap();
+    assert!(state.finished);
+    assert!(state.counters.env_steps >= 2000);
+    assert!(state.counters.policy_interactions < state.counters.env_steps);
+    let rows: Vec<EpisodeRecord> = MetricsLog::new(dir.path(), "episodes").read().unwrap();
+    assert_eq!(rows.len() as u64, state.episodes);
+    let evals: Vec<EvalRecord> = MetricsLog::new(dir.path(), "eval").read().unwrap();
+    assert_eq!(evals.first().unwrap().env_steps, 0);
+    assert!(evals.len() >= 5);
+    assert!(dir.path().join("checkpoint/state.json").exists());
+    let csv = std::fs::read_to_string(dir.path().join("episodes.csv")).unwrap();
+    assert_eq!(csv.lines().count(), rows.len() + 1);
+    let trace = std::fs::read_to_string(dir.path().join("end_effector.csv")).unwrap();
+    assert_eq!(trace.lines().count(), 1501);
+    // The resolved config parses back.
+    ExperimentConfig::from_file(&dir.path().join("config.toml")).unwrap();
+    // A second fresh run in the same directory is refused.
+    assert!(Trainer::new(config(), 3, dir.path()).is_err());
+}
+
+#[test]
+fn resume_continues_exactly_with_no_gap_or_duplicate() {
+    let whole = tempfile::tempdir().unwrap();
+    Trainer::new(config(), 3, whole.path())
+        .unwrap()
+        .run(&mut ())
+        .unwrap();
+
+    let split = tempfile::tempdir().unwrap();
+    let stopped = Trainer::new(config(), 3, split.path())
+        .unwrap()
+        .run(&mut StopAfter(7, 0))
+        .unwrap();
+    assert!(!stopped.finished);
+    assert_eq!(stopped.episodes, 7);
+    // Rows written after the checkpoint (as by a crash) are dropped on resume.
+    let log = MetricsLog::new(split.path(), "episodes");
+    let mut bogus: EpisodeRecord = log.read::<EpisodeRecord>().unwrap()[0].clone();
+    bogus.episode = 999;
+    log.append(&bogus).unwrap();
+    let mut resumed = Trainer::resume(split.path()).unwrap();
+    assert_eq!(resumed.state().episodes, 7);
+    resumed.run(&mut ()).unwrap();
+
+    let a: Vec<EpisodeRecord> = MetricsLog::new(whole.path(), "episodes").read().unwrap();
+    let b: Vec<EpisodeRecord> = MetricsLog::new(split.path(), "episodes").read().unwrap();
+    assert_eq!(strip_wall(a), strip_wall(b));
+    let ea: Vec<EvalRecord> = MetricsLog::new(whole.path(), "eval").read().unwrap();
+    let eb: Vec<EvalRecord> = MetricsLog::new(split.path(), "eval").read().unwrap();
+    assert_eq!(ea, eb);
+    let ta = std::fs::read_to_string(whole.path().join("end_effector.csv")).unwrap();
+    let tb = std::fs::read_to_string(split.path().join("end_effector.csv")).unwrap();
+    assert_eq!(ta, tb);
+}
+
+#[test]
+fn bad_configs_name_the_problem() {
+    let cases = [
+        (CONFIG.replace("eta = 0.1", "eta = -0.1"), "router.eta"),
+        (
+            CONFIG.replace("type = \"straight_line\"", "type = \"nope\""),
+            "straight_line",
+        ),
+        (
+            CONFIG.replace("horizon = 50", "horizon = 50\nhorizn = 3"),
+            "horizn",
+        ),
+        (CONFIG.replace("[agent]", "[agent"), "line"),
+        (
+            CONFIG.replace("total_env_steps = 2000", "total_env_steps = 0"),
+            "total_env_steps",
+        ),
+    ];
+    for (text, needle) in cases {
+        let err = ExperimentConfig::from_toml_str(&text, "bad.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, Error::Config { .. }), "{msg}");
+        assert!(msg.starts_with("bad.toml"), "{msg}");
+        assert!(msg.contains(needle), "{needle}: {msg}");
+    }
+    let missing = ExperimentConfig::from_file(std::path::Path::new("/nonexistent/x.toml"));
+    assert!(matches!(missing, Err(Error::Io { .. })));
+}
+
+#[test]
+fn a_run_without_planner_needs_a_never_plan_router() {
+    let text = CONFIG
+        .replace("[planner]\ntype = \"straight_line\"\n", "")
+        .replace(
+            "type = \"norm_threshold\"\neta = 0.1",
+            "type = \"never_plan\"",
+        );
+    ExperimentConfig::from_toml_str(&text, "ok.toml").unwrap();
+    let text = CONFIG.replace("[planner]\ntype = \"straight_line\"\n", "");
+    let err = ExperimentConfig::from_toml_str(&text, "bad.toml").unwrap_err();
+    assert!(err.to_string().contains("planner"), "{err}");
+}
