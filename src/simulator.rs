@@ -70,6 +70,11 @@ pub trait Simulator: Send {
     fn end_effector(&self) -> Option<Vec<f64>> {
         None
     }
+    /// The concrete simulator, for tools that know it (renderers); `None`
+    /// when the simulator does not offer itself.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
 }
 
 /// A task's configuration, selectable in TOML by `type = "pusher-4obs"` etc.

@@ -1,11 +1,91 @@
-//! The `waymaker` command-line tool.
-use clap::Parser;
+//! The `waymaker` command-line tool: one binary that links every plugin and
+//! runs experiments, planners and benchmarks.
+
+mod commands;
+mod plots;
+mod presets;
+mod progress;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
 
 /// Motion-planner-augmented reinforcement learning.
-#[derive(Parser)]
-#[command(name = "waymaker", version, about)]
-struct Cli {}
+#[derive(Parser, Debug)]
+#[command(name = "waymaker", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-fn main() {
-    let _ = Cli::parse();
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Train an agent (default: planner-augmented SAC on Pusher-4obs).
+    Train(commands::train::Args),
+    /// Evaluate a run's deterministic policy.
+    Eval(commands::eval::Args),
+    /// Train several configs over several seeds and plot them together.
+    Compare(commands::compare::Args),
+    /// Render a filmstrip of one episode of a run.
+    Render(commands::render::Args),
+    /// Plot the end-effector positions runs visited early in training.
+    Explore(commands::explore::Args),
+    /// List and show the preset configs.
+    #[command(subcommand)]
+    Config(commands::config::Command),
+}
+
+fn main() -> ExitCode {
+    waymaker_plugins::link();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Train(a) => commands::train::run(a),
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Compare(a) => commands::compare::run(a),
+        Command::Render(a) => commands::render::run(a),
+        Command::Explore(a) => commands::explore::run(a),
+        Command::Config(c) => commands::config::run(c),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", one_line(&e));
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// The error and its causes on one line.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if !parts.iter().any(|p| p.contains(&s)) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ").replace('\n', " ")
+}
+
+/// 2 for bad input (config, files, arguments), 1 for anything else.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    use waymaker::Error as E;
+    match e.downcast_ref::<E>() {
+        Some(
+            E::Config { .. }
+            | E::Io { .. }
+            | E::Model { .. }
+            | E::InvalidInput(_)
+            | E::Checkpoint { .. }
+            | E::Dimension { .. },
+        ) => 2,
+        _ if e.downcast_ref::<commands::UsageError>().is_some() => 2,
+        _ => 1,
+    }
+}
+
+/// Forces every plugin crate to be linked, so that their typetag
+/// registrations exist.
+mod waymaker_plugins {
+    pub fn link() {}
 }

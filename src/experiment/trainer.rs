@@ -181,6 +181,26 @@ impl Trainer {
         &self.run_dir
     }
 
+    /// Changes the schedule's env-step budget (e.g. to extend a finished
+    /// run) and rewrites the run's `config.toml`.
+    pub fn set_total_env_steps(&mut self, total: u64) -> Result<()> {
+        if total == 0 {
+            return Err(Error::config(
+                "--total-env-steps",
+                "schedule.total_env_steps",
+                "expected a value > 0",
+            ));
+        }
+        self.config.schedule.total_env_steps = total;
+        if total > self.state.counters.env_steps {
+            self.state.finished = false;
+        }
+        write_atomic(
+            &self.run_dir.join("config.toml"),
+            self.config.to_toml_string()?.as_bytes(),
+        )
+    }
+
     /// The agent.
     pub fn agent_mut(&mut self) -> &mut dyn Agent {
         self.agent.as_mut()

@@ -1,0 +1,42 @@
+//! `waymaker config list | show NAME`.
+
+use anyhow::Result;
+
+use crate::presets::{load, preset_text, PRESETS};
+
+/// Preset configs.
+#[derive(clap::Subcommand, Debug)]
+pub enum Command {
+    /// List the preset configs.
+    List,
+    /// Print a preset config (TOML).
+    Show {
+        /// Preset name, e.g. `pusher-4obs-mp-sac`.
+        name: String,
+    },
+}
+
+/// Runs the subcommand.
+pub fn run(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::List => {
+            for (name, _) in PRESETS {
+                let config = load(name)?;
+                println!(
+                    "{name:<22} task={:<14} router={:<16} agent={}",
+                    config.task.typetag_name(),
+                    config.router.typetag_name(),
+                    config.agent.typetag_name()
+                );
+            }
+            Ok(())
+        }
+        Command::Show { name } => match preset_text(&name) {
+            Some(text) => {
+                print!("{text}");
+                Ok(())
+            }
+            None => load(&name).map(|_| ()),
+        },
+    }
+}

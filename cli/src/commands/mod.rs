@@ -1,0 +1,18 @@
+//! One module per subcommand.
+
+pub mod compare;
+pub mod config;
+pub mod eval;
+pub mod explore;
+pub mod render;
+pub mod train;
+
+/// A user error found by the CLI itself (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Fails with a [`UsageError`].
+pub fn usage<T>(msg: impl Into<String>) -> anyhow::Result<T> {
+    Err(UsageError(msg.into()).into())
+}

@@ -1,0 +1,206 @@
+//! Plots people look at: learning curves, comparisons (the paper's Fig. 3)
+//! and exploration scatters (Fig. 5), each as PNG and SVG.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The palette, one colour per config.
+const COLOURS: [RGBColor; 8] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+    RGBColor(0xe3, 0x77, 0xc2),
+    RGBColor(0x7f, 0x7f, 0x7f),
+];
+
+/// The colour of series `i`.
+pub fn colour(i: usize) -> RGBColor {
+    COLOURS[i % COLOURS.len()]
+}
+
+/// One curve with an optional band: `(x, mean, low, high)` points.
+pub struct Band {
+    /// Legend label.
+    pub label: String,
+    /// Points `(x, y, y_low, y_high)`.
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// A figure that can be drawn on any plotters backend.
+pub trait Figure {
+    /// Pixel size.
+    fn size(&self) -> (u32, u32);
+    /// Draws the figure.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Draws `figure` into `<stem>.png` and `<stem>.svg`; returns both paths.
+pub fn save_both(stem: &Path, figure: &impl Figure) -> Result<[PathBuf; 2]> {
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    if let Some(dir) = stem.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    {
+        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+        figure.draw(&root)?;
+        root.present()
+            .with_context(|| format!("writing {}", png.display()))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+        figure.draw(&root)?;
+        root.present()
+            .with_context(|| format!("writing {}", svg.display()))?;
+    }
+    Ok([png, svg])
+}
+
+/// Success rate (with bands) against env steps.
+pub struct SuccessCurves<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// One band per config or run.
+    pub bands: &'a [Band],
+}
+
+impl Figure for SuccessCurves<'_> {
+    fn size(&self) -> (u32, u32) {
+        (960, 600)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let x_max = self
+            .bands
+            .iter()
+            .flat_map(|b| b.points.iter().map(|p| p.0))
+            .fold(1.0f64, f64::max);
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, ("sans-serif", 26))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, 0.0..1.02)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("environment steps")
+            .y_desc("success rate")
+            .x_label_formatter(&|x| human_steps(*x))
+            .light_line_style(RGBColor(0xee, 0xee, 0xee))
+            .draw()
+            .map_err(plot_err)?;
+        for (i, band) in self.bands.iter().enumerate() {
+            let c = colour(i);
+            if band.points.iter().any(|p| p.2 != p.1 || p.3 != p.1) {
+                let mut poly: Vec<(f64, f64)> = band.points.iter().map(|p| (p.0, p.3)).collect();
+                poly.extend(band.points.iter().rev().map(|p| (p.0, p.2)));
+                chart
+                    .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))
+                    .map_err(plot_err)?;
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    band.points.iter().map(|p| (p.0, p.1)),
+                    c.stroke_width(3),
+                ))
+                .map_err(plot_err)?
+                .label(band.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 18))
+            .draw()
+            .map_err(plot_err)?;
+        Ok(())
+    }
+}
+
+/// End-effector positions, one panel per run, side by side.
+pub struct Exploration<'a> {
+    /// `(run label, positions)` per panel.
+    pub panels: &'a [(String, Vec<(f64, f64)>)],
+    /// The env-step budget the positions cover.
+    pub steps: u64,
+}
+
+impl Figure for Exploration<'_> {
+    fn size(&self) -> (u32, u32) {
+        (520 * self.panels.len().max(1) as u32, 560)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (mut lo, mut hi) = (-0.45f64, 0.45f64);
+        for (_, pts) in self.panels {
+            for &(x, y) in pts {
+                lo = lo.min(x.min(y));
+                hi = hi.max(x.max(y));
+            }
+        }
+        root.fill(&WHITE).map_err(plot_err)?;
+        let areas = root.split_evenly((1, self.panels.len().max(1)));
+        for (i, ((name, pts), area)) in self.panels.iter().zip(areas.iter()).enumerate() {
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{name}: first {} env steps", human_steps(self.steps as f64)),
+                    ("sans-serif", 20),
+                )
+                .margin(12)
+                .x_label_area_size(36)
+                .y_label_area_size(48)
+                .build_cartesian_2d(lo..hi, lo..hi)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("x (m)")
+                .y_desc("y (m)")
+                .light_line_style(RGBColor(0xee, 0xee, 0xee))
+                .draw()
+                .map_err(plot_err)?;
+            let c = colour(i);
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&(x, y)| Circle::new((x, y), 1, c.mix(0.25).filled())),
+                )
+                .map_err(plot_err)?;
+        }
+        Ok(())
+    }
+}
+
+/// `1234567` as `1.23M`.
+pub fn human_steps(x: f64) -> String {
+    if x >= 1e6 {
+        format!("{:.2}M", x / 1e6)
+    } else if x >= 1e3 {
+        format!("{:.0}k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+fn plot_err<E: std::error::Error + Send + Sync + 'static>(
+    e: DrawingAreaErrorKind<E>,
+) -> anyhow::Error {
+    anyhow::anyhow!("plotting: {e}")
+}
