@@ -25,7 +25,10 @@ pub struct Args {
 /// Runs the benchmark and prints its report.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.dense < 10 {
-        anyhow::bail!("--dense is {}; expected at least 10 samples per grid interval", args.dense);
+        anyhow::bail!(
+            "--dense is {}; expected at least 10 samples per grid interval",
+            args.dense
+        );
     }
     let report = waymaker_timing::bench::topp_benchmark_with(
         &args.paths,

@@ -14,6 +14,11 @@ pub enum Command {
         /// Preset name, e.g. `pusher-4obs-mp-sac`.
         name: String,
     },
+    /// Parse configs and build their environment and agent, without training.
+    Check {
+        /// Config files or preset names (default: every preset).
+        configs: Vec<String>,
+    },
 }
 
 /// Runs the subcommand.
@@ -38,5 +43,25 @@ pub fn run(cmd: Command) -> Result<()> {
             }
             None => load(&name).map(|_| ()),
         },
+        Command::Check { configs } => {
+            let names: Vec<String> = if configs.is_empty() {
+                PRESETS.iter().map(|(n, _)| n.to_string()).collect()
+            } else {
+                configs
+            };
+            for spec in names {
+                let config = load(&spec)?;
+                let env = config.build_env()?;
+                let agent = config.build_agent(&env, 0)?;
+                println!(
+                    "ok {spec}: task {} (observation {}, action {}), agent {}",
+                    env.simulator().name(),
+                    env.observation_dim(),
+                    env.action_dim(),
+                    agent.name()
+                );
+            }
+            Ok(())
+        }
     }
 }

@@ -1,0 +1,198 @@
+//! End-to-end tests of the `waymaker` binary with short budgets.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_waymaker");
+
+/// A fast experiment: the point robot with the random agent.
+const POINT: &str = r#"
+name = "point"
+[task]
+type = "point-robot"
+horizon = 60
+[planner]
+type = "straight_line"
+[time_parameterizer]
+type = "fixed_step"
+max_step = 0.05
+[router]
+type = "norm_threshold"
+eta = 0.1
+[action_mapping]
+type = "linear"
+action_range = 0.5
+[agent]
+type = "random"
+[schedule]
+total_env_steps = 2000
+eval_interval = 500
+eval_episodes = 3
+checkpoint_interval = 1000
+"#;
+
+fn waymaker(args: &[&str], cwd: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs")
+}
+
+fn write_config(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn rows(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn a_short_train_run_writes_metrics_checkpoint_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_config(dir.path(), "point.toml", POINT);
+    let out = waymaker(&["train", &cfg, "--quiet", "--out", "run"], dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let run = dir.path().join("run");
+    for f in [
+        "config.toml",
+        "episodes.csv",
+        "episodes.jsonl",
+        "eval.csv",
+        "learning_curve.png",
+        "learning_curve.svg",
+        "end_effector.csv",
+        "checkpoint/state.json",
+    ] {
+        assert!(run.join(f).exists(), "missing {f}");
+    }
+    let last: serde_json::Value =
+        serde_json::from_str(rows(&run.join("episodes.jsonl")).last().unwrap()).unwrap();
+    assert!(last["env_steps"].as_u64().unwrap() >= 2000);
+}
+
+#[test]
+fn resume_continues_counters_and_metrics_without_gap_or_duplicate() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_config(dir.path(), "point.toml", POINT);
+    let first = waymaker(
+        &["train", &cfg, "--quiet", "--out", "run", "--total-env-steps", "1000"],
+        dir.path(),
+    );
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let before = rows(&dir.path().join("run/episodes.jsonl")).len();
+    let second = waymaker(
+        &["train", "--quiet", "--resume", "run", "--total-env-steps", "3000"],
+        dir.path(),
+    );
+    assert!(second.status.success(), "{}", String::from_utf8_lossy(&second.stderr));
+    let all = rows(&dir.path().join("run/episodes.jsonl"));
+    assert!(all.len() > before);
+    let episodes: Vec<u64> = all
+        .iter()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["episode"].as_u64().unwrap())
+        .collect();
+    assert_eq!(episodes, (0..episodes.len() as u64).collect::<Vec<_>>());
+    let steps: Vec<u64> = all
+        .iter()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["env_steps"].as_u64().unwrap())
+        .collect();
+    assert!(steps.windows(2).all(|w| w[0] < w[1]));
+    assert!(*steps.last().unwrap() >= 3000);
+    // CSV and JSONL stay in step.
+    assert_eq!(rows(&dir.path().join("run/episodes.csv")).len(), all.len() + 1);
+}
+
+#[test]
+fn bad_configs_give_one_line_errors_and_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("unknown-type", POINT.replace("type = \"random\"", "type = \"randm\""), "randm"),
+        ("misspelt", POINT.replace("horizon = 60", "horizont = 60"), "horizont"),
+        ("negative-eta", POINT.replace("eta = 0.1", "eta = -0.1"), "router.eta"),
+        ("wrong-toml", POINT.replace("[agent]", "[agent"), "line"),
+    ];
+    for (name, text, needle) in cases {
+        let cfg = write_config(dir.path(), &format!("{name}.toml"), &text);
+        let out = waymaker(&["train", &cfg, "--quiet"], dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
+        assert!(err.contains(needle) && err.contains(&format!("{name}.toml")), "{name}: {err}");
+    }
+    let out = waymaker(&["train", "missing.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
+    let out = waymaker(&["train", "--bogus-flag"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn sigint_during_training_leaves_a_loadable_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_config(dir.path(), "point.toml", POINT);
+    let mut child = Command::new(BIN)
+        .args(["train", &cfg, "--quiet", "--out", "run", "--total-env-steps", "100000000"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until training is under way.
+    let episodes = dir.path().join("run/episodes.jsonl");
+    let t0 = std::time::Instant::now();
+    while !episodes.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status}");
+    let state: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("run/checkpoint/state.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(!state["finished"].as_bool().unwrap());
+    let steps = state["counters"]["env_steps"].as_u64().unwrap();
+    assert!(steps > 0);
+    assert_eq!(
+        rows(&episodes).len() as u64,
+        state["episode_rows"].as_u64().unwrap()
+    );
+    // The checkpoint loads: evaluation and resume both work from it.
+    let out = waymaker(&["eval", "run", "--episodes", "2"], dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let more = (steps + 500).to_string();
+    let out = waymaker(
+        &["train", "--quiet", "--resume", "run", "--total-env-steps", &more],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn every_preset_parses_and_builds() {
+    let out = Command::new(BIN).args(["config", "list"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let listing = String::from_utf8_lossy(&out.stdout);
+    for task in ["pusher-4obs", "pusher-2obs", "reacher-4obs"] {
+        for kind in ["mp-sac", "sac"] {
+            let name = format!("{task}-{kind}");
+            assert!(listing.contains(&name), "{listing}");
+            let show = Command::new(BIN).args(["config", "show", &name]).output().unwrap();
+            assert!(String::from_utf8_lossy(&show.stdout).contains(&format!("name = \"{name}\"")));
+        }
+    }
+    let check = Command::new(BIN).args(["config", "check"]).output().unwrap();
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
+    assert_eq!(String::from_utf8_lossy(&check.stdout).matches("ok ").count(), 6);
+}
