@@ -39,6 +39,9 @@ LIBTORCH_CXX11_ABI = "$abi"
 
 [target.'cfg(target_os = "linux")']
 rustflags = ["-C", "link-arg=-Wl,-rpath,$torch_dir/lib"]
+
+[build]
+rustdocflags = ["-C", "link-arg=-Wl,-rpath,$torch_dir/lib"]
 TOML
 )
 if [ ! -f "$config" ] || [ "$(cat "$config")" != "$new" ]; then

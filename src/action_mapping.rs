@@ -51,7 +51,7 @@ impl ActionMapping {
         let bad =
             |f: &str, m: &str| Err(Error::config("<config>", format!("action_mapping.{f}"), m));
         match *self {
-            ActionMapping::Linear { action_range } if !(action_range > 0.0) => {
+            ActionMapping::Linear { action_range } if !crate::error::is_positive(action_range) => {
                 bad("action_range", "expected a value > 0")
             }
             ActionMapping::Piecewise { omega, .. } if !(omega > 0.0 && omega < 1.0) => {

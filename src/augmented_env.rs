@@ -111,16 +111,16 @@ impl AugmentedEnvSettings {
         if !(self.gamma > 0.0 && self.gamma <= 1.0) {
             return err("gamma", "expected 0 < gamma <= 1");
         }
-        if !(self.planning_budget.time_limit_s > 0.0) {
+        if !crate::error::is_positive(self.planning_budget.time_limit_s) {
             return err("planning_budget.time_limit_s", "expected a value > 0");
         }
         if let InvalidTargetHandling::BackOff { step, .. } = self.invalid_target {
-            if !(step > 0.0) {
+            if !crate::error::is_positive(step) {
                 return err("invalid_target.step", "expected a value > 0");
             }
         }
         if let PlannerFailureHandling::ClippedStep { max_step } = self.planner_failure {
-            if !(max_step > 0.0) {
+            if !crate::error::is_positive(max_step) {
                 return err("planner_failure.max_step", "expected a value > 0");
             }
         }
@@ -304,6 +304,11 @@ impl AugmentedEnv {
     /// The action mapping.
     pub fn action_mapping(&self) -> &ActionMapping {
         &self.mapping
+    }
+
+    /// The router.
+    pub fn router(&self) -> &dyn ActionRouter {
+        self.router.as_ref()
     }
 
     /// The settings.

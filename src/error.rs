@@ -118,3 +118,14 @@ impl Error {
         }
     }
 }
+
+/// Whether `x` is finite and strictly positive (false for NaN), for
+/// validating parameters.
+///
+/// ```
+/// assert!(waymaker::error::is_positive(0.1));
+/// assert!(!waymaker::error::is_positive(f64::NAN) && !waymaker::error::is_positive(0.0));
+/// ```
+pub fn is_positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}

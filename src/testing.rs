@@ -179,7 +179,7 @@ impl PointRobotSim {
     }
 
     /// The goal of the current episode.
-    pub fn goal(&self) -> [f64; 2] {
+    pub fn episode_goal(&self) -> [f64; 2] {
         self.episode_goal
     }
 
@@ -421,7 +421,7 @@ impl Default for PointRobotTask {
 #[typetag::serde(name = "point-robot")]
 impl crate::TaskConfig for PointRobotTask {
     fn build(&self) -> Result<Box<dyn Simulator>> {
-        if self.horizon == 0 || !(self.max_step > 0.0) {
+        if self.horizon == 0 || !crate::error::is_positive(self.max_step) {
             return Err(crate::Error::config(
                 "<config>",
                 "task",
@@ -462,7 +462,7 @@ pub struct FixedStepParameterizerConfig {
 #[typetag::serde(name = "fixed_step")]
 impl crate::TimeParameterizerConfig for FixedStepParameterizerConfig {
     fn build(&self) -> Result<Box<dyn TimeParameterizer>> {
-        if !(self.max_step > 0.0) {
+        if !crate::error::is_positive(self.max_step) {
             return Err(crate::Error::config(
                 "<config>",
                 "time_parameterizer.max_step",

@@ -30,9 +30,12 @@ enum Command {
     Render(commands::render::Args),
     /// Plot the end-effector positions runs visited early in training.
     Explore(commands::explore::Args),
-    /// List and show the preset configs.
+    /// List, show and check the preset configs.
     #[command(subcommand)]
     Config(commands::config::Command),
+    /// Benchmarks that print JSON.
+    #[command(subcommand)]
+    Bench(commands::bench::Command),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +48,7 @@ fn main() -> ExitCode {
         Command::Render(a) => commands::render::run(a),
         Command::Explore(a) => commands::explore::run(a),
         Command::Config(c) => commands::config::run(c),
+        Command::Bench(c) => commands::bench::run(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -87,5 +91,11 @@ fn exit_code(e: &anyhow::Error) -> u8 {
 /// Forces every plugin crate to be linked, so that their typetag
 /// registrations exist.
 mod waymaker_plugins {
-    pub fn link() {}
+    /// Names one item of each plugin crate so the linker keeps it.
+    pub fn link() {
+        std::hint::black_box((
+            std::any::type_name::<waymaker_robot::PlanningScene>(),
+            std::any::type_name::<waymaker_timing::TimedPath>(),
+        ));
+    }
 }

@@ -16,9 +16,9 @@ use crate::rng::derive_seed;
 use crate::{Agent, AugmentedEnv, Error, Result, SeededRng, Transition};
 
 /// Seed streams derived from the run seed.
-const AGENT_STREAM: u64 = 0x6167_656e_74;
-const REUSE_STREAM: u64 = 0x7265_7573_65;
-const EVAL_STREAM: u64 = 0x6576_616c;
+const AGENT_STREAM: u64 = 0x0061_6765_6e74;
+const REUSE_STREAM: u64 = 0x0072_6575_7365;
+const EVAL_STREAM: u64 = 0x6576_616c_u64;
 /// Episodes averaged in the progress figures.
 const RECENT_EPISODES: usize = 20;
 
@@ -327,6 +327,7 @@ impl Trainer {
                         &step.info.samples,
                         step.terminated,
                         self.env.action_mapping(),
+                        self.env.router(),
                         &action[dof..],
                         &mut reuse_rng,
                     );

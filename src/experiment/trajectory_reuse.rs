@@ -4,7 +4,9 @@
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
-use crate::{ActionMapping, Error, ExecutedSample, Result, SeededRng, Transition};
+use crate::{
+    ActionMapping, ActionRouter, Error, ExecutedSample, Result, Route, SeededRng, Transition,
+};
 
 /// Settings of trajectory reuse.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,8 +42,9 @@ impl TrajectoryReuse {
 ///
 /// A segment `i -> j` (`i < j`, with `i = 0` the state before the action)
 /// becomes the transition whose action is the displacement `q_j - q_i`
-/// mapped back by `mapping` (clipped to its range; segments whose
-/// displacement does not fit the range are skipped), whose reward is the
+/// mapped back by `mapping` (segments whose displacement does not fit the
+/// range, or that `router` would not send to the planner, are skipped: they
+/// are relabelled as the planner actions they could have been), whose reward is the
 /// discounted sum of the step rewards `i+1..=j`, whose duration is `j - i`
 /// and which is terminal only when `j` is the final sample of a terminated
 /// action. The full segment `0 -> H` is the original transition and is
@@ -55,6 +58,7 @@ pub fn reuse_transitions(
     samples: &[ExecutedSample],
     terminated: bool,
     mapping: &ActionMapping,
+    router: &dyn ActionRouter,
     extra_action: &[f64],
     rng: &mut SeededRng,
 ) -> Vec<Transition> {
@@ -93,6 +97,9 @@ pub fn reuse_transitions(
         }
         let mut action = mapping.to_action(&displacement);
         action.extend_from_slice(extra_action);
+        if router.route(&action, &displacement) != Route::Plan {
+            continue;
+        }
         let mut reward = 0.0;
         let mut discount = 1.0;
         for s in &samples[i..j] {
@@ -144,6 +151,7 @@ mod tests {
             &samples,
             true,
             &mapping,
+            &crate::AlwaysPlan,
             &[],
             &mut rng,
         );
@@ -179,6 +187,7 @@ mod tests {
             &samples,
             false,
             &mapping,
+            &crate::AlwaysPlan,
             &[],
             &mut rng,
         );

@@ -1,5 +1,8 @@
 //! One module per subcommand.
 
+pub mod bench;
+pub mod bench_topp;
+pub mod bench_validity;
 pub mod compare;
 pub mod config;
 pub mod eval;

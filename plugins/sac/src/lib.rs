@@ -1,1 +1,55 @@
-//! waymaker-sac plugin.
+//! # waymaker-sac
+//!
+//! Soft Actor-Critic (Haarnoja et al. 2018, with the learned temperature of
+//! "Soft Actor-Critic Algorithms and Applications") on libtorch through
+//! [`tch`], for waymaker's semi-MDP transitions.
+//!
+//! The update, per minibatch of `B` transitions `(s, a, r, s', terminated, H)`:
+//!
+//! 1. sample `a~ ~ pi(.|s)` and `a' ~ pi(.|s')` from the tanh-squashed
+//!    Gaussian actor (log-std clamped to `[log_std_min, log_std_max]`,
+//!    MoPA-RL's `[-10, 2]` by default; Stable-Baselines3 uses `[-20, 2]`);
+//! 2. critic target `y = reward_scale r + (1 - terminated) gamma^H (min_i
+//!    Q'_i(s', a') - alpha log pi(a'|s'))` with each transition's own
+//!    duration `H`; a truncated transition still bootstraps;
+//! 3. losses `J_Q = 1/2 sum_i mean (Q_i(s, a) - y)^2`,
+//!    `J_pi = mean(alpha log pi(a~|s) - min_i Q_i(s, a~))`,
+//!    `J_alpha = -mean(log alpha (log pi(a~|s) + H_target))`,
+//!    `H_target = -dim(A)`;
+//! 4. one Adam step on all parameters (each loss moves only its own: critic,
+//!    actor, `log alpha`), then Polyak averaging of the target critics with
+//!    `tau`.
+//!
+//! All three losses are evaluated at the same parameters, as in MoPA-RL's
+//! and the original softlearning implementation (Stable-Baselines3 instead
+//! steps the critics before evaluating the actor loss).
+//!
+//! Speed comes from hand-written forward and backward passes over weights
+//! that live in one flat buffer (every gradient is tested against libtorch
+//! autograd, see [`Sac::gradient_check`] and [`reference`]): the twin critics are one batched matmul per
+//! layer, the actor runs once on `[s; s']`, the critics once on `[(s, a);
+//! (s, a~)]`, no critic weight gradient is computed for the actor loss, and
+//! one fused Adam step covers every parameter.
+//!
+//! ```no_run
+//! use waymaker::{Agent, AgentConfig};
+//! let config: Box<dyn AgentConfig> = toml::from_str("type = \"sac\"\nlearning_starts = 1000").unwrap();
+//! let mut agent = config.build(4, 2, 7).unwrap();
+//! let action = agent.act(&[0.0, 0.0, 0.5, 0.5], true);
+//! assert_eq!(action.len(), 2);
+//! ```
+#![warn(missing_docs)]
+
+mod adam;
+pub mod bench;
+pub mod checkpoint;
+mod config;
+mod networks;
+pub mod reference;
+pub mod replay_buffer;
+mod sac;
+pub mod squashed_gaussian;
+
+pub use config::{DeviceChoice, SacConfig};
+pub use replay_buffer::ReplayBuffer;
+pub use sac::{Sac, SacCounters};

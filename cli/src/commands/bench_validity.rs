@@ -1,0 +1,29 @@
+//! `waymaker bench validity`: ns per state check of a scene's fast checker.
+
+use std::path::PathBuf;
+
+/// Times the validity checker of a planning scene on uniform random states
+/// within its joint limits (one thread) and prints one JSON line with
+/// `scene`, `n_states`, `ns_per_check`, `valid_fraction` (and more).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Planning-scene file (the format of shared/bench/README.md).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Number of random states to check.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub states: usize,
+    /// Seed of the state sampler.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Runs the benchmark and prints its JSON.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.states == 0 {
+        return super::usage("--states must be at least 1");
+    }
+    let result = waymaker_robot::bench::validity_benchmark(&args.scene, args.states, args.seed)?;
+    println!("{}", serde_json::to_string(&result)?);
+    Ok(())
+}

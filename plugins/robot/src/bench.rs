@@ -1,0 +1,217 @@
+//! The validity-check benchmark of `shared/bench/README.md`:
+//! `{"scene", "n_states", "ns_per_check", "valid_fraction"}` over uniform
+//! random states within the joint limits, one thread.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use waymaker::{Result, SeededRng, StateValidityChecker};
+
+use crate::scene::PlanningScene;
+
+/// States are drawn in blocks of this many, outside the timed region.
+const BLOCK: usize = 4096;
+
+/// Figures of one validity benchmark run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ValidityBenchmark {
+    /// The scene's name.
+    pub scene: String,
+    /// Number of states checked.
+    pub n_states: usize,
+    /// Mean wall-clock nanoseconds per `is_valid` call (state generation
+    /// excluded).
+    pub ns_per_check: f64,
+    /// Fraction of the states that are valid.
+    pub valid_fraction: f64,
+    /// Mean nanoseconds of the forward kinematics alone (all joint
+    /// positions) on the same states.
+    pub fk_ns: f64,
+    /// Number of joints.
+    pub dof: usize,
+    /// Number of obstacles.
+    pub n_obstacles: usize,
+    /// The seed of the state sampler.
+    pub seed: u64,
+    /// Mean ns per check of a plain checker with the same semantics, run
+    /// in the same process on the same states (libm sin/cos, every pair
+    /// measured exactly, no bounding volumes), for machine-independent
+    /// ratios.
+    pub reference_ns_per_check: f64,
+    /// `reference_ns_per_check / ns_per_check`.
+    pub speedup_vs_reference: f64,
+    /// Mean ns per check of the general parry2d checker
+    /// ([`crate::parry_checker::ParryChecker`]) on the first states.
+    pub parry_ns_per_check: f64,
+}
+
+/// The plain reference checker: libm kinematics and an exact distance for
+/// every link–obstacle and non-adjacent link pair, in order.
+struct PlainChecker {
+    limits: waymaker::JointLimits,
+    arm: crate::scene::PlanarArm,
+    obstacles: Vec<([f64; 2], f64, f64, [f64; 2])>,
+}
+
+impl PlainChecker {
+    fn new(scene: &PlanningScene) -> Self {
+        Self {
+            limits: scene.joint_limits(),
+            arm: scene.arm.clone(),
+            obstacles: scene
+                .obstacles
+                .iter()
+                .map(|o| (o.center, o.angle.cos(), o.angle.sin(), o.half_extents))
+                .collect(),
+        }
+    }
+}
+
+impl StateValidityChecker for PlainChecker {
+    fn joint_limits(&self) -> &waymaker::JointLimits {
+        &self.limits
+    }
+
+    fn is_valid(&self, q: &[f64]) -> bool {
+        use crate::geometry::{segment_rect_dist2, segment_segment_dist2};
+        if !self.limits.contains(q) {
+            return false;
+        }
+        let n = q.len();
+        let mut pts = [[0.0f64; 2]; 65];
+        if n > 64 {
+            return false;
+        }
+        pts[0] = self.arm.base;
+        let mut theta = 0.0;
+        for i in 0..n {
+            theta += q[i];
+            let l = self.arm.link_lengths[i];
+            pts[i + 1] = [pts[i][0] + l * theta.cos(), pts[i][1] + l * theta.sin()];
+        }
+        let r = self.arm.link_radius;
+        for i in 0..n {
+            for &(c, cos, sin, h) in &self.obstacles {
+                let local = |p: [f64; 2]| {
+                    let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+                    [cos * dx + sin * dy, -sin * dx + cos * dy]
+                };
+                if segment_rect_dist2(local(pts[i]), local(pts[i + 1]), h) <= r * r {
+                    return false;
+                }
+            }
+        }
+        for i in 0..n {
+            for j in i + 2..n {
+                if segment_segment_dist2(pts[i], pts[i + 1], pts[j], pts[j + 1]) <= 4.0 * r * r {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Benchmarks the scene's fast checker on `n_states` uniform random states
+/// within the joint limits (seeded), one thread.
+pub fn validity_benchmark(
+    scene_path: &Path,
+    n_states: usize,
+    seed: u64,
+) -> Result<ValidityBenchmark> {
+    let scene = PlanningScene::from_json_file(scene_path)?;
+    Ok(benchmark_scene(&scene, n_states, seed))
+}
+
+/// As [`validity_benchmark`] on a scene already loaded.
+pub fn benchmark_scene(scene: &PlanningScene, n_states: usize, seed: u64) -> ValidityBenchmark {
+    let checker = scene.validity_checker();
+    let (ns_per_check, valid) = time_checker(&checker, n_states, seed);
+    let fk_ns = time_fk(scene, n_states.min(1 << 20), seed);
+    let (reference_ns_per_check, reference_valid) =
+        time_checker(&PlainChecker::new(scene), n_states, seed);
+    debug_assert_eq!(reference_valid, valid);
+    let parry = crate::parry_checker::ParryChecker::from_scene(scene)
+        .expect("a validated scene builds the parry checker");
+    let (parry_ns_per_check, _) = time_checker(&parry, n_states.min(20_000), seed);
+    ValidityBenchmark {
+        scene: scene.name.clone(),
+        n_states,
+        ns_per_check,
+        valid_fraction: if n_states == 0 {
+            0.0
+        } else {
+            valid as f64 / n_states as f64
+        },
+        fk_ns,
+        dof: scene.dof(),
+        n_obstacles: scene.obstacles.len(),
+        seed,
+        reference_ns_per_check,
+        speedup_vs_reference: reference_ns_per_check / ns_per_check,
+        parry_ns_per_check,
+    }
+}
+
+fn fill(rng: &mut SeededRng, bounds: &[(f64, f64)], states: &mut [f64]) {
+    let dof = bounds.len();
+    for s in states.chunks_exact_mut(dof) {
+        for (x, &(lo, hi)) in s.iter_mut().zip(bounds) {
+            *x = rng.random_range(lo..=hi);
+        }
+    }
+}
+
+/// Mean ns per check and the number of valid states, for any checker.
+pub fn time_checker(
+    checker: &dyn StateValidityChecker,
+    n_states: usize,
+    seed: u64,
+) -> (f64, usize) {
+    let bounds = checker.joint_limits().bounds().to_vec();
+    let dof = bounds.len();
+    let mut rng = SeededRng::seed_from_u64(seed);
+    let mut states = vec![0.0; BLOCK * dof];
+    let mut valid = 0usize;
+    let mut elapsed = 0.0;
+    let mut done = 0;
+    while done < n_states {
+        let m = BLOCK.min(n_states - done);
+        fill(&mut rng, &bounds, &mut states[..m * dof]);
+        let t = Instant::now();
+        for q in states[..m * dof].chunks_exact(dof) {
+            valid += checker.is_valid(black_box(q)) as usize;
+        }
+        elapsed += t.elapsed().as_secs_f64();
+        done += m;
+    }
+    (elapsed * 1e9 / n_states.max(1) as f64, valid)
+}
+
+fn time_fk(scene: &PlanningScene, n_states: usize, seed: u64) -> f64 {
+    let checker = scene.validity_checker();
+    let bounds = checker.joint_limits().bounds().to_vec();
+    let dof = bounds.len();
+    let mut rng = SeededRng::seed_from_u64(seed ^ 0x5eed);
+    let mut states = vec![0.0; BLOCK * dof];
+    let mut points = vec![[0.0; 2]; dof + 1];
+    let mut elapsed = 0.0;
+    let mut done = 0;
+    let mut sink = 0.0;
+    while done < n_states {
+        let m = BLOCK.min(n_states - done);
+        fill(&mut rng, &bounds, &mut states[..m * dof]);
+        let t = Instant::now();
+        for q in states[..m * dof].chunks_exact(dof) {
+            checker.joint_positions_into(black_box(q), &mut points);
+            sink += points[dof][0];
+        }
+        elapsed += t.elapsed().as_secs_f64();
+        done += m;
+    }
+    black_box(sink);
+    elapsed * 1e9 / n_states.max(1) as f64
+}

@@ -1,0 +1,244 @@
+//! From a robot model to the fast planar checker and to the bench scene
+//! format, and the split of a task's scene into static obstacles (planned
+//! around) and manipulable objects (registered, ignored by the planner's
+//! check, as the paper requires).
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use waymaker::{Error, Result};
+
+use crate::checker::{PlanarArmChecker, PlanarArmCheckerBuilder, PlanarLink};
+use crate::model::{JointKind, RobotModel, Shape};
+use crate::scene::{PlanarArm, PlanningScene, Query, RectObstacle};
+
+const TOL: f64 = 1e-9;
+
+/// A robot model read as a planar serial arm of capsule links.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarChain {
+    /// Position of the first joint.
+    pub base: [f64; 2],
+    /// One entry per actuated joint.
+    pub links: Vec<PlanarLink>,
+    /// The model's names of those links.
+    pub link_names: Vec<String>,
+}
+
+impl RobotModel {
+    /// Reads the model as a planar capsule arm: a serial chain of revolute
+    /// joints about +z, the first with no rotation offset, each next joint
+    /// at `(L, 0)` of the previous link, and each moving link carrying one
+    /// capsule from its joint to the next (length `L`). Fixed joints may
+    /// follow the last link (an end-effector frame) if their links carry no
+    /// geometry. Anything else is an error naming the joint or link; such
+    /// robots use [`crate::parry_checker::ParryChecker`].
+    pub fn planar_chain(&self) -> Result<PlanarChain> {
+        let err = |what: String| Err(Error::InvalidInput(format!("robot {}: {what}", self.name)));
+        if !self.links[0].collisions.is_empty() {
+            return err(format!(
+                "root link {} has collision geometry; give static parts as obstacles",
+                self.links[0].name
+            ));
+        }
+        let mut base = None;
+        let mut links: Vec<PlanarLink> = Vec::new();
+        let mut names = Vec::new();
+        let mut current = 0usize;
+        // Pose of the current frame relative to the previous moving link.
+        let mut offset = Isometry3::identity();
+        loop {
+            let out: Vec<_> = self.joints.iter().filter(|j| j.parent == current).collect();
+            let j = match out.len() {
+                0 => break,
+                1 => out[0],
+                _ => {
+                    return err(format!(
+                        "link {} has {} child joints; a planar arm is a serial chain",
+                        self.links[current].name,
+                        out.len()
+                    ))
+                }
+            };
+            let child = &self.links[j.child];
+            offset *= j.origin;
+            match j.kind {
+                JointKind::Prismatic => {
+                    return err(format!(
+                        "joint {}: prismatic joints are not in the planar capsule arm",
+                        j.name
+                    ))
+                }
+                JointKind::Fixed => {
+                    if !child.collisions.is_empty() {
+                        return err(format!(
+                            "link {} is fixed to the arm and has geometry the planar capsule arm cannot hold",
+                            child.name
+                        ));
+                    }
+                }
+                JointKind::Revolute => {
+                    if (j.axis.into_inner() - Vector3::z()).norm() > TOL {
+                        return err(format!("joint {}: axis must be +z", j.name));
+                    }
+                    if offset.rotation.angle() > TOL {
+                        return err(format!(
+                            "joint {}: origin must not rotate the joint frame",
+                            j.name
+                        ));
+                    }
+                    let t = offset.translation.vector;
+                    match links.last() {
+                        None => base = Some([t.x, t.y]),
+                        Some(prev) => {
+                            if (t.x - prev.length).abs() > TOL || t.y.abs() > TOL {
+                                return err(format!(
+                                    "joint {}: must sit at ({}, 0) of the previous link, the end of its capsule",
+                                    j.name, prev.length
+                                ));
+                            }
+                        }
+                    }
+                    let [col] = child.collisions.as_slice() else {
+                        return err(format!(
+                            "link {}: needs exactly one capsule (cylinder)",
+                            child.name
+                        ));
+                    };
+                    let Shape::Capsule { length, radius } = col.shape else {
+                        return err(format!("link {}: needs a capsule or cylinder", child.name));
+                    };
+                    let a = col.origin * Point3::new(0.0, 0.0, -0.5 * length);
+                    let b = col.origin * Point3::new(0.0, 0.0, 0.5 * length);
+                    let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
+                    if a.coords.xy().norm() > TOL || (b.x - length).abs() > TOL || b.y.abs() > TOL {
+                        return err(format!(
+                            "link {}: its capsule must run along x from the joint to ({length}, 0)",
+                            child.name
+                        ));
+                    }
+                    links.push(PlanarLink {
+                        length,
+                        radius,
+                        limits: j.limits.expect("actuated joints have limits"),
+                    });
+                    names.push(child.name.clone());
+                    offset = Isometry3::identity();
+                }
+            }
+            current = j.child;
+        }
+        let Some(base) = base else {
+            return err("no revolute joint".into());
+        };
+        Ok(PlanarChain {
+            base,
+            links,
+            link_names: names,
+        })
+    }
+}
+
+impl PlanarArmChecker {
+    /// A builder of the fast checker for a robot model that is a planar
+    /// capsule arm ([`RobotModel::planar_chain`]); add obstacles, margin and
+    /// allowed pairs, then `build()`.
+    pub fn builder_for_robot(model: &RobotModel) -> Result<PlanarArmCheckerBuilder> {
+        let chain = model.planar_chain()?;
+        Ok(PlanarArmChecker::builder(chain.base, chain.links))
+    }
+}
+
+/// A manipulable object: part of the task, never of the planner's check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ManipulableObject {
+    /// The object's name.
+    pub name: String,
+    /// Its footprint's half extents.
+    pub half_extents: [f64; 2],
+}
+
+/// A task's scene: the robot, the static obstacles the planner avoids and
+/// the manipulable objects it ignores.
+#[derive(Clone, Debug)]
+pub struct TaskScene {
+    /// The robot.
+    pub robot: RobotModel,
+    /// Static obstacles.
+    pub static_obstacles: Vec<RectObstacle>,
+    /// Objects the agent moves; registered for bookkeeping, ignored by
+    /// [`Self::planning_checker`].
+    pub manipulable: Vec<ManipulableObject>,
+}
+
+impl TaskScene {
+    /// A scene with no obstacle and no object.
+    pub fn new(robot: RobotModel) -> Self {
+        Self {
+            robot,
+            static_obstacles: Vec::new(),
+            manipulable: Vec::new(),
+        }
+    }
+
+    /// Adds a static obstacle.
+    pub fn with_obstacle(mut self, obstacle: RectObstacle) -> Self {
+        self.static_obstacles.push(obstacle);
+        self
+    }
+
+    /// Registers a manipulable object.
+    pub fn with_object(mut self, object: ManipulableObject) -> Self {
+        self.manipulable.push(object);
+        self
+    }
+
+    /// The planner's fast checker: robot vs static obstacles and itself,
+    /// with clearance `margin`; manipulable objects are ignored.
+    pub fn planning_checker(&self, margin: f64) -> Result<PlanarArmChecker> {
+        PlanarArmChecker::builder_for_robot(&self.robot)?
+            .obstacles(self.static_obstacles.iter().copied())
+            .safety_margin(margin)
+            .build()
+    }
+
+    /// Exports the static scene to the bench format, so that other planners
+    /// solve the same problem. The arm's links must share one radius.
+    pub fn export(
+        &self,
+        name: &str,
+        motion_resolution: f64,
+        time_limit_s: f64,
+        queries: Vec<Query>,
+    ) -> Result<PlanningScene> {
+        let chain = self.robot.planar_chain()?;
+        let radius = chain.links[0].radius;
+        if let Some(k) = chain
+            .links
+            .iter()
+            .position(|l| (l.radius - radius).abs() > TOL)
+        {
+            return Err(Error::InvalidInput(format!(
+                "robot {}: link {} has radius {}, link 0 {radius}; the scene format has one link_radius",
+                self.robot.name, chain.link_names[k], chain.links[k].radius
+            )));
+        }
+        let scene = PlanningScene {
+            name: name.to_string(),
+            arm: PlanarArm {
+                base: chain.base,
+                link_lengths: chain.links.iter().map(|l| l.length).collect(),
+                link_radius: radius,
+                joint_limits: chain
+                    .links
+                    .iter()
+                    .map(|l| [l.limits.0, l.limits.1])
+                    .collect(),
+            },
+            obstacles: self.static_obstacles.clone(),
+            motion_resolution,
+            time_limit_s,
+            queries,
+        };
+        scene.validate(name)?;
+        Ok(scene)
+    }
+}

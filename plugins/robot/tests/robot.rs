@@ -1,0 +1,401 @@
+//! URDF loading, forward kinematics, and the fast checker against the
+//! independent parry2d reference.
+#![allow(clippy::approx_constant)] // 3.14159 is the file's limit, not an approximation of PI
+
+use std::path::{Path, PathBuf};
+
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use waymaker::{MotionValidator, SeededRng, StateValidityChecker};
+use waymaker_robot::checker::PlanarArmChecker;
+use waymaker_robot::model::RobotModel;
+use waymaker_robot::parry_checker::ParryChecker;
+use waymaker_robot::planar::{ManipulableObject, TaskScene};
+use waymaker_robot::scene::{PlanarArm, PlanningScene, RectObstacle};
+
+fn bench(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/bench")
+        .join(name)
+}
+
+fn arm4_urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/planar_arm4.urdf")
+}
+
+fn random_state(rng: &mut SeededRng, checker: &dyn StateValidityChecker) -> Vec<f64> {
+    checker
+        .joint_limits()
+        .bounds()
+        .iter()
+        .map(|&(lo, hi)| rng.random_range(lo..=hi))
+        .collect()
+}
+
+/// Compares the fast checker with parry's exact distances on `n` random
+/// states. parry reports 0 for shapes that touch or overlap; states whose
+/// positive clearance is within 1e-9 of the margin are too close to call in
+/// floating point (GJK's tolerance) and are only counted.
+fn assert_agrees(scene: &PlanningScene, margin: f64, n: usize, seed: u64) -> (usize, usize) {
+    let fast = PlanarArmChecker::builder_for_arm(&scene.arm)
+        .obstacles(scene.obstacles.iter().copied())
+        .safety_margin(margin)
+        .build()
+        .unwrap();
+    let reference = ParryChecker::from_scene(scene).unwrap();
+    let mut rng = SeededRng::seed_from_u64(seed);
+    let (mut valid, mut ambiguous) = (0, 0);
+    for _ in 0..n {
+        let q = random_state(&mut rng, &fast);
+        let d = reference.clearance(&q).unwrap();
+        if d > 0.0 && (d - margin).abs() < 1e-9 {
+            ambiguous += 1;
+            continue;
+        }
+        let expected = d > margin;
+        assert_eq!(
+            fast.is_valid(&q),
+            expected,
+            "scene {} q {q:?}: parry clearance {d}, margin {margin}",
+            scene.name
+        );
+        valid += expected as usize;
+    }
+    assert!(ambiguous <= n / 1000, "{ambiguous} ambiguous states");
+    (valid, ambiguous)
+}
+
+#[test]
+fn fast_checker_agrees_with_parry_on_bench_scenes() {
+    for file in ["arm4-obs4.json", "arm7-obs8.json"] {
+        let scene = PlanningScene::from_json_file(&bench(file)).unwrap();
+        let (valid, _) = assert_agrees(&scene, 0.0, 10_000, 11);
+        // Both outcomes must be exercised for the comparison to mean much.
+        assert!(valid > 300 && valid < 9_700, "{file}: {valid} valid");
+        assert_agrees(&scene, 0.004, 2_000, 12);
+    }
+}
+
+fn random_scene(rng: &mut SeededRng, k: usize) -> PlanningScene {
+    let dof = rng.random_range(2..=9);
+    let link_lengths: Vec<f64> = (0..dof).map(|_| rng.random_range(0.04..0.15)).collect();
+    let reach: f64 = link_lengths.iter().sum();
+    let arm = PlanarArm {
+        base: [rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1)],
+        link_lengths,
+        link_radius: rng.random_range(0.0..0.025),
+        joint_limits: (0..dof)
+            .map(|_| {
+                let a = rng.random_range(0.5..3.1);
+                [-a, rng.random_range(-a..3.1)]
+            })
+            .collect(),
+    };
+    let obstacles = (0..rng.random_range(0..12))
+        .map(|_| RectObstacle {
+            center: [
+                rng.random_range(-reach..reach) + arm.base[0],
+                rng.random_range(-reach..reach) + arm.base[1],
+            ],
+            half_extents: [rng.random_range(0.005..0.08), rng.random_range(0.005..0.08)],
+            angle: rng.random_range(-3.2..3.2),
+        })
+        .collect();
+    PlanningScene {
+        name: format!("random-{k}"),
+        arm,
+        obstacles,
+        motion_resolution: 0.01,
+        time_limit_s: 1.0,
+        queries: Vec::new(),
+    }
+}
+
+#[test]
+fn fast_checker_agrees_with_parry_on_random_scenes() {
+    let mut rng = SeededRng::seed_from_u64(5);
+    for k in 0..40 {
+        let scene = random_scene(&mut rng, k);
+        scene.validate("random").unwrap();
+        let margin = if k % 3 == 0 { 0.003 } else { 0.0 };
+        assert_agrees(&scene, margin, 1_000, k as u64);
+    }
+}
+
+#[test]
+fn touching_counts_as_collision() {
+    // Link 0 lies on the x axis, radius 0.01; an obstacle whose face is at
+    // exactly y = 0.01 touches it (0.01 and 0.02 are exact enough in binary
+    // that the sums below are exact: 0.015 - 0.005 = 0.01).
+    let arm = PlanarArm {
+        base: [0.0, 0.0],
+        link_lengths: vec![0.5],
+        link_radius: 0.25,
+        joint_limits: vec![[-1.0, 1.0]],
+    };
+    let touching = RectObstacle::axis_aligned([0.25, 0.5], [0.125, 0.25]);
+    let apart = RectObstacle::axis_aligned([0.25, 0.5 + 1e-12], [0.125, 0.25]);
+    let c = |ob| {
+        PlanarArmChecker::builder_for_arm(&arm)
+            .obstacle(ob)
+            .build()
+            .unwrap()
+    };
+    assert!(!c(touching).is_valid(&[0.0]));
+    assert!(c(apart).is_valid(&[0.0]));
+    // Corner contact: the end cap touches the rectangle's corner exactly.
+    let corner = RectObstacle::axis_aligned([0.75 + 0.125, 0.0], [0.125, 0.25]);
+    assert!(!c(corner).is_valid(&[0.0]));
+    // Self contact of links 0 and 2 folded back onto each other.
+    let folded = PlanarArm {
+        base: [0.0, 0.0],
+        link_lengths: vec![1.0, 0.5, 1.0],
+        link_radius: 0.25,
+        joint_limits: vec![[-4.0, 4.0]; 3],
+    };
+    let checker = PlanarArmChecker::builder_for_arm(&folded).build().unwrap();
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    assert!(!checker.is_valid(&[0.0, half_pi, half_pi]));
+    let allowed = PlanarArmChecker::builder_for_arm(&folded)
+        .allow_pair(2, 0)
+        .build()
+        .unwrap();
+    assert!(allowed.is_valid(&[0.0, half_pi, half_pi]));
+    assert!(!checker.is_valid(&[0.0, 0.0, 4.5]), "outside the limits");
+    assert!(!checker.is_valid(&[0.0, 0.0]), "wrong dimension");
+    assert!(!checker.is_valid(&[f64::NAN, 0.0, 0.0]));
+}
+
+#[test]
+fn urdf_arm_forward_kinematics_matches_hand_computed_poses() {
+    let robot = RobotModel::from_urdf_file(&arm4_urdf()).unwrap();
+    assert_eq!(robot.dof(), 4);
+    assert_eq!(robot.links[robot.end_effector].name, "fingertip");
+    let limits = robot.joint_limits();
+    assert_eq!(limits.bounds()[0], (-3.14159, 3.14159)); // MoPA-RL's value, not PI
+    assert_eq!(limits.bounds()[3], (-3.0, 3.0));
+    let h = std::f64::consts::FRAC_PI_2;
+    // Up, then right, straight: joints at (0,0) (0,0.1) (0.1,0.1) (0.2,0.1), tip (0.3,0.1).
+    let poses = robot.link_poses(&[h, -h, 0.0, 0.0]).unwrap();
+    let expect = [
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.1),
+        (0.1, 0.1),
+        (0.2, 0.1),
+        (0.3, 0.1),
+    ];
+    for (pose, (x, y)) in poses.iter().zip(expect) {
+        let t = pose.translation.vector;
+        assert!(
+            (t.x - x).abs() < 1e-12 && (t.y - y).abs() < 1e-12,
+            "{t:?} vs {x},{y}"
+        );
+    }
+    // Tip of a triangle-ish pose: angles 0.3, 0.3+0.4, 0.3+0.4-1.0, ... by hand.
+    let q = [0.3, 0.4, -1.0, 2.0];
+    let mut th = 0.0;
+    let (mut x, mut y) = (0.0, 0.0);
+    for v in q {
+        th += v;
+        x += 0.1 * f64::cos(th);
+        y += 0.1 * f64::sin(th);
+    }
+    let tip = robot.end_effector_pose(&q).unwrap();
+    assert!((tip.translation.x - x).abs() < 1e-12 && (tip.translation.y - y).abs() < 1e-12);
+    assert!((tip.rotation.angle() - th.abs()).abs() < 1e-12);
+    // The fast checker's kinematics agree.
+    let fast = PlanarArmChecker::builder_for_robot(&robot)
+        .unwrap()
+        .build()
+        .unwrap();
+    let pts = fast.joint_positions(&q);
+    assert!((pts[4][0] - x).abs() < 1e-12 && (pts[4][1] - y).abs() < 1e-12);
+}
+
+#[test]
+fn urdf_arm_matches_the_bench_arm_and_exports_its_scene() {
+    let robot = RobotModel::from_urdf_file(&arm4_urdf()).unwrap();
+    let bench_scene = PlanningScene::from_json_file(&bench("arm4-obs4.json")).unwrap();
+    let task = TaskScene::new(robot)
+        .with_object(ManipulableObject {
+            name: "puck".into(),
+            half_extents: [0.01, 0.01],
+        })
+        .with_obstacle(bench_scene.obstacles[0]);
+    let exported = task
+        .export("urdf-arm", 0.01, 1.0, bench_scene.queries.clone())
+        .unwrap();
+    assert_eq!(exported.arm.link_lengths, vec![0.1; 4]);
+    assert_eq!(exported.arm.link_radius, 0.01);
+    assert_eq!(exported.arm.joint_limits, bench_scene.arm.joint_limits);
+    // The task's checker and the exported scene's checker agree.
+    let a = task.planning_checker(0.0).unwrap();
+    let b = exported.validity_checker();
+    let mut rng = SeededRng::seed_from_u64(3);
+    for _ in 0..2000 {
+        let q = random_state(&mut rng, &a);
+        assert_eq!(a.is_valid(&q), b.is_valid(&q));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    exported.to_json_file(&dir.path().join("s.json")).unwrap();
+    assert_eq!(
+        PlanningScene::from_json_file(&dir.path().join("s.json")).unwrap(),
+        exported
+    );
+}
+
+const PRISMATIC: &str = r#"<robot name="slider">
+  <link name="world"/>
+  <joint name="slide" type="prismatic">
+    <parent link="world"/><child link="carriage"/>
+    <origin xyz="1 2 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="carriage"><collision><geometry><box size="0.2 0.1 0.1"/></geometry></collision></link>
+  <joint name="mount" type="fixed">
+    <parent link="carriage"/><child link="tool"/>
+    <origin xyz="0 0.3 0" rpy="0 0 1.5707963267948966"/>
+  </joint>
+  <link name="tool"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+</robot>"#;
+
+#[test]
+fn prismatic_and_fixed_joints_and_the_general_checker() {
+    let robot = RobotModel::from_urdf_str(PRISMATIC, "slider.urdf").unwrap();
+    assert_eq!(robot.dof(), 1);
+    let poses = robot.link_poses(&[0.25]).unwrap();
+    let tool = poses[robot.link_index("tool").unwrap()];
+    assert!((tool.translation.x - 1.25).abs() < 1e-12 && (tool.translation.y - 2.3).abs() < 1e-12);
+    assert!(
+        robot.planar_chain().is_err(),
+        "prismatic is not a capsule arm"
+    );
+    let wall = RectObstacle::axis_aligned([1.6, 2.3], [0.05, 0.5]);
+    let checker = ParryChecker::new(robot, &[wall], &[], 0.0).unwrap();
+    // Sphere of radius 0.05 at x = 1 + q; the wall's face is at x = 1.55.
+    assert!(checker.is_valid(&[0.45]));
+    assert!(!checker.is_valid(&[0.5]));
+    assert!(!checker.is_valid(&[0.6]), "outside the limits");
+}
+
+fn urdf_error(text: &str) -> String {
+    RobotModel::from_urdf_str(text, "bad.urdf")
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn malformed_urdf_errors_name_the_element() {
+    let e = RobotModel::from_urdf_file(Path::new("/nonexistent/arm.urdf"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/nonexistent/arm.urdf"), "{e}");
+
+    let good = std::fs::read_to_string(arm4_urdf()).unwrap();
+    let e = urdf_error(&good.replacen(
+        r#"name="joint2" type="revolute""#,
+        r#"name="joint2" type="ball""#,
+        1,
+    ));
+    assert!(
+        e.contains("bad.urdf") && e.contains("joint \"joint2\"") && e.contains("ball"),
+        "{e}"
+    );
+
+    let e = urdf_error(&good.replacen(
+        r#"<limit lower="-3.0" upper="3.0" effort="10" velocity="2"/>"#,
+        "",
+        1,
+    ));
+    assert!(e.contains("joint \"joint1\"") && e.contains("limit"), "{e}");
+
+    let e = urdf_error(&good.replacen(r#"lower="-3.0" "#, "", 1));
+    assert!(e.contains("joint \"joint1\"") && e.contains("lower"), "{e}");
+
+    let e = urdf_error(&good.replacen(
+        r#"<collision>
+      <origin xyz="0.05 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder length="0.1" radius="0.01"/></geometry>"#,
+        r#"<collision>
+      <geometry><mesh filename="link.stl"/></geometry>"#,
+        1,
+    ));
+    assert!(e.contains("link \"link0\"") && e.contains("mesh"), "{e}");
+
+    let e = urdf_error(&good.replacen(r#"<child link="link3"/>"#, r#"<child link="link9"/>"#, 1));
+    assert!(e.contains("joint \"joint3\"") && e.contains("link9"), "{e}");
+
+    let e = urdf_error("<robot name=\"x\"><link name=\"a\"></robot>");
+    assert!(e.contains("bad.urdf") && e.contains("XML"), "{e}");
+}
+
+fn arm4() -> PlanningScene {
+    PlanningScene::from_json_file(&bench("arm4-obs4.json")).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A valid motion has every state sampled at the resolution valid, and
+    /// a blocked one reports a last valid fraction whose state is valid.
+    #[test]
+    fn motion_validation_is_sound(a in prop::collection::vec(-3.0f64..3.0, 4),
+                                  b in prop::collection::vec(-3.0f64..3.0, 4)) {
+        let scene = arm4();
+        let mv = scene.motion_validator();
+        let checker = scene.validity_checker();
+        match mv.check_motion(&a, &b) {
+            waymaker::MotionCheck::Valid => {
+                let d = waymaker::space::distance(&a, &b);
+                let n = (d / scene.motion_resolution).ceil().max(1.0) as usize;
+                for k in 0..=n {
+                    let q = waymaker::space::interpolate(&a, &b, k as f64 / n as f64);
+                    prop_assert!(checker.is_valid(&q));
+                }
+            }
+            waymaker::MotionCheck::Invalid { last_valid } => {
+                if checker.is_valid(&a) {
+                    let q = waymaker::space::interpolate(&a, &b, last_valid);
+                    prop_assert!(checker.is_valid(&q));
+                }
+            }
+        }
+    }
+
+    /// A larger safety margin never makes a state valid.
+    #[test]
+    fn margin_is_monotone(q in prop::collection::vec(-3.0f64..3.0, 4), m in 0.0f64..0.05) {
+        let scene = arm4();
+        let loose = scene.validity_checker();
+        let strict = PlanarArmChecker::builder_for_arm(&scene.arm)
+            .obstacles(scene.obstacles.iter().copied())
+            .safety_margin(m)
+            .build()
+            .unwrap();
+        prop_assert!(!strict.is_valid(&q) || loose.is_valid(&q));
+    }
+
+    /// Rotating and translating the whole scene (base and obstacles) about
+    /// the base with joint 0 keeps validity away from contact.
+    #[test]
+    fn validity_is_invariant_under_a_rigid_motion(q in prop::collection::vec(-2.0f64..2.0, 4),
+                                                  phi in -1.0f64..1.0, dx in -1.0f64..1.0) {
+        let scene = arm4();
+        let reference = ParryChecker::from_scene(&scene).unwrap();
+        let d = reference.clearance(&q).unwrap();
+        prop_assume!(d.abs() > 1e-9);
+        let mut moved = scene.clone();
+        moved.arm.base = [dx, 0.5 * dx];
+        moved.arm.joint_limits[0] = [-4.0, 4.0];
+        for ob in &mut moved.obstacles {
+            let (s, c) = phi.sin_cos();
+            let [x, y] = ob.center;
+            ob.center = [c * x - s * y + dx, s * x + c * y + 0.5 * dx];
+            ob.angle += phi;
+        }
+        let mut q2 = q.clone();
+        q2[0] += phi;
+        prop_assert_eq!(scene.validity_checker().is_valid(&q), moved.validity_checker().is_valid(&q2));
+    }
+}

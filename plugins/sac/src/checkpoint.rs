@@ -1,0 +1,237 @@
+//! Checkpoints: the whole agent in one file, written atomically.
+//!
+//! `DIR/sac_checkpoint.bin` holds the magic line `WAYMAKER-SAC`, a
+//! little-endian `u64` header length, a JSON header (format version,
+//! configuration, dimensions, counters, Adam step, the generator state, the
+//! blob sizes) and then little-endian float32 blobs: parameters, Adam's first
+//! and second moments, target critics, replay-buffer rows. It is written to a
+//! temporary file in the same directory, synced and renamed over the old one.
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use tch::Tensor;
+
+use waymaker::{Error, Result, SeededRng};
+
+use crate::sac::{host, SacCounters};
+use crate::{Sac, SacConfig};
+
+/// File name of the checkpoint inside the directory given to `save`/`load`.
+pub const CHECKPOINT_FILE: &str = "sac_checkpoint.bin";
+const MAGIC: &[u8] = b"WAYMAKER-SAC\n";
+const FORMAT_VERSION: u32 = 1;
+/// Config fields that may differ between the run that saved and the one that loads.
+const FREE_FIELDS: [&str; 2] = ["device", "num_threads"];
+
+#[derive(Serialize, Deserialize)]
+struct Header {
+    format_version: u32,
+    config: SacConfig,
+    observation_dim: usize,
+    action_dim: usize,
+    num_params: usize,
+    num_critic_params: usize,
+    buffer_len: usize,
+    buffer_next: usize,
+    buffer_width: usize,
+    adam_step: u64,
+    counters: SacCounters,
+    rng: SeededRng,
+}
+
+fn ckpt_err(path: &Path, message: impl Into<String>) -> Error {
+    Error::Checkpoint {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// Writes the agent atomically to `dir/sac_checkpoint.bin`.
+pub(crate) fn save(sac: &Sac, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = dir.join(CHECKPOINT_FILE);
+    let tmp: PathBuf = dir.join(format!(".{CHECKPOINT_FILE}.tmp-{}", std::process::id()));
+    let (rows, next) = sac.buffer.export();
+    let header = Header {
+        format_version: FORMAT_VERSION,
+        config: sac.config.clone(),
+        observation_dim: sac.obs_dim,
+        action_dim: sac.action_dim,
+        num_params: sac.critic_numel + sac.actor_numel + 1,
+        num_critic_params: sac.critic_numel,
+        buffer_len: sac.buffer.len(),
+        buffer_next: next,
+        buffer_width: sac.buffer.columns().width as usize,
+        adam_step: sac.adam.step,
+        counters: sac.counters,
+        rng: sac.rng.clone(),
+    };
+    let header =
+        serde_json::to_vec(&header).map_err(|e| ckpt_err(&path, format!("header: {e}")))?;
+    let write = || -> std::io::Result<()> {
+        let file = File::create(&tmp)?;
+        let mut w = BufWriter::with_capacity(1 << 20, file);
+        w.write_all(MAGIC)?;
+        w.write_all(&(header.len() as u64).to_le_bytes())?;
+        w.write_all(&header)?;
+        for blob in [
+            host(&sac.params),
+            host(&sac.adam.m),
+            host(&sac.adam.v),
+            host(&sac.target),
+            rows,
+        ] {
+            for x in blob {
+                w.write_all(&x.to_le_bytes())?;
+            }
+        }
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        Ok(())
+    };
+    if let Err(e) = write() {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(&tmp, e));
+    }
+    std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+fn read_blob(r: &mut impl Read, n: usize, path: &Path, what: &str) -> Result<Vec<f32>> {
+    let mut bytes = vec![0u8; n * 4];
+    r.read_exact(&mut bytes).map_err(|_| {
+        ckpt_err(
+            path,
+            format!("file is truncated inside the {what} ({n} floats expected)"),
+        )
+    })?;
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
+/// Checks that the checkpoint was made with the same configuration (except
+/// the fields that only choose where to run) and dimensions.
+fn check_compatible(sac: &Sac, header: &Header, path: &Path) -> Result<()> {
+    if header.format_version != FORMAT_VERSION {
+        return Err(ckpt_err(
+            path,
+            format!(
+                "format version {} (this build reads {FORMAT_VERSION})",
+                header.format_version
+            ),
+        ));
+    }
+    for (field, saved, now) in [
+        ("observation_dim", header.observation_dim, sac.obs_dim),
+        ("action_dim", header.action_dim, sac.action_dim),
+    ] {
+        if saved != now {
+            return Err(ckpt_err(
+                path,
+                format!("{field} is {saved} in the checkpoint but {now} in this agent"),
+            ));
+        }
+    }
+    let as_map = |c: &SacConfig| match serde_json::to_value(c) {
+        Ok(serde_json::Value::Object(m)) => m,
+        _ => serde_json::Map::new(),
+    };
+    let (saved, now) = (as_map(&header.config), as_map(&sac.config));
+    for (key, value) in &now {
+        if FREE_FIELDS.contains(&key.as_str()) {
+            continue;
+        }
+        let old = saved.get(key).cloned().unwrap_or(serde_json::Value::Null);
+        if &old != value {
+            return Err(ckpt_err(
+                path,
+                format!("config field `agent.{key}` is {old} in the checkpoint but {value} in the current config"),
+            ));
+        }
+    }
+    let expected_params = sac.critic_numel + sac.actor_numel + 1;
+    if header.num_params != expected_params
+        || header.num_critic_params != sac.critic_numel
+        || header.buffer_width != sac.buffer.columns().width as usize
+    {
+        return Err(ckpt_err(
+            path,
+            "parameter or replay-buffer layout differs from this agent's",
+        ));
+    }
+    Ok(())
+}
+
+/// Restores the agent from `dir/sac_checkpoint.bin`; the agent is left
+/// unchanged when the file is missing, corrupt or does not match.
+pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let file = File::open(&path).map_err(|e| Error::io(&path, e))?;
+    let mut r = BufReader::with_capacity(1 << 20, file);
+    let mut magic = vec![0u8; MAGIC.len()];
+    if r.read_exact(&mut magic).is_err() || magic != MAGIC {
+        return Err(ckpt_err(
+            &path,
+            "not a waymaker SAC checkpoint (bad magic line)",
+        ));
+    }
+    let mut len = [0u8; 8];
+    r.read_exact(&mut len)
+        .map_err(|_| ckpt_err(&path, "file is truncated in the header"))?;
+    let len = u64::from_le_bytes(len) as usize;
+    if len > 1 << 26 {
+        return Err(ckpt_err(
+            &path,
+            format!("header length {len} is implausible"),
+        ));
+    }
+    let mut header = vec![0u8; len];
+    r.read_exact(&mut header)
+        .map_err(|_| ckpt_err(&path, "file is truncated in the header"))?;
+    let header: Header = serde_json::from_slice(&header)
+        .map_err(|e| ckpt_err(&path, format!("header is not valid: {e}")))?;
+    check_compatible(sac, &header, &path)?;
+    if header.buffer_len > sac.buffer.capacity() {
+        return Err(ckpt_err(
+            &path,
+            "replay buffer holds more rows than the capacity",
+        ));
+    }
+    let params = read_blob(&mut r, header.num_params, &path, "parameters")?;
+    let m = read_blob(&mut r, header.num_params, &path, "Adam first moments")?;
+    let v = read_blob(&mut r, header.num_params, &path, "Adam second moments")?;
+    let target = read_blob(&mut r, header.num_critic_params, &path, "target critics")?;
+    let rows = read_blob(
+        &mut r,
+        header.buffer_len * header.buffer_width,
+        &path,
+        "replay buffer",
+    )?;
+    let mut rest = [0u8; 1];
+    if r.read(&mut rest).map_err(|e| Error::io(&path, e))? != 0 {
+        return Err(ckpt_err(&path, "unexpected bytes after the replay buffer"));
+    }
+    sac.buffer
+        .import(&rows, header.buffer_len, header.buffer_next)
+        .map_err(|e| ckpt_err(&path, e.to_string()))?;
+    let upload = |dst: &Tensor, src: &[f32]| {
+        let mut dst = dst.shallow_clone();
+        dst.copy_(&Tensor::from_slice(src));
+    };
+    upload(&sac.params, &params);
+    upload(&sac.adam.m, &m);
+    upload(&sac.adam.v, &v);
+    upload(&sac.target, &target);
+    sac.adam.step = header.adam_step;
+    sac.counters = header.counters;
+    sac.rng = header.rng;
+    Ok(())
+}

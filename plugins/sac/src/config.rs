@@ -1,0 +1,251 @@
+//! [`SacConfig`]: every SAC hyperparameter, with the paper's names and
+//! defaults, selectable in TOML as `type = "sac"`.
+
+use serde::{Deserialize, Serialize};
+use waymaker::{Agent, AgentConfig, Error, Result};
+
+/// Where the networks and the replay buffer live.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeviceChoice {
+    /// The CPU (the default: SAC's small MLPs are fast there, and results are
+    /// reproducible).
+    #[default]
+    Cpu,
+    /// The first CUDA device; an error when none is available.
+    Cuda,
+    /// CUDA when available, the CPU otherwise.
+    Auto,
+}
+
+impl DeviceChoice {
+    /// The libtorch device this choice resolves to on this machine.
+    pub fn resolve(self) -> Result<tch::Device> {
+        match self {
+            DeviceChoice::Cpu => Ok(tch::Device::Cpu),
+            DeviceChoice::Cuda if tch::Cuda::is_available() => Ok(tch::Device::Cuda(0)),
+            DeviceChoice::Cuda => Err(Error::config(
+                "<config>",
+                "agent.device",
+                "\"cuda\" was asked for but libtorch reports no CUDA device; use \"cpu\" or \"auto\"",
+            )),
+            DeviceChoice::Auto => Ok(tch::Device::cuda_if_available()),
+        }
+    }
+}
+
+/// Soft Actor-Critic with a learned temperature (Haarnoja et al. 2018,
+/// "Soft Actor-Critic Algorithms and Applications"), with semi-MDP targets
+/// `y = r + (1 - terminated) gamma^H (min Q'(s', a') - alpha log pi(a'|s'))`.
+///
+/// Defaults are those of SAC and MoPA-RL. In TOML (`no_run`: doctest
+/// binaries do not get libtorch's rpath; `tests/config.rs` runs this):
+///
+/// ```no_run
+/// # waymaker_sac::SacConfig::default(); // links the typetag registration
+/// let cfg: Box<dyn waymaker::AgentConfig> = toml::from_str(r#"
+///     type = "sac"
+///     batch_size = 128
+///     actor_hidden = [64, 64]
+/// "#).unwrap();
+/// # let _ = cfg;
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SacConfig {
+    /// Hidden layer widths of the actor MLP (ReLU).
+    pub actor_hidden: Vec<usize>,
+    /// Hidden layer widths of each of the twin critic MLPs (ReLU).
+    pub critic_hidden: Vec<usize>,
+    /// Adam learning rate of the actor.
+    pub actor_lr: f64,
+    /// Adam learning rate of the critics.
+    pub critic_lr: f64,
+    /// Adam learning rate of `log alpha`.
+    pub alpha_lr: f64,
+    /// Adam `beta1`.
+    pub adam_beta1: f64,
+    /// Adam `beta2`.
+    pub adam_beta2: f64,
+    /// Adam `epsilon`.
+    pub adam_eps: f64,
+    /// Minibatch size.
+    pub batch_size: usize,
+    /// Replay buffer capacity (transitions).
+    pub buffer_size: usize,
+    /// Discount per environment step; a transition of duration `H` is
+    /// discounted by `gamma^H`.
+    pub gamma: f64,
+    /// Polyak coefficient of the target critics (`target <- (1 - tau) target + tau critic`).
+    pub tau: f64,
+    /// Environment transitions taken with uniform-random actions before
+    /// learning starts.
+    pub learning_starts: usize,
+    /// Gradient updates per stored environment transition (the update-to-data ratio).
+    pub updates_per_step: f64,
+    /// Initial temperature `alpha`.
+    pub initial_alpha: f64,
+    /// Learn `alpha` toward the target entropy (otherwise it stays fixed).
+    pub learn_alpha: bool,
+    /// Target entropy; `None` means `-dim(A)`.
+    pub target_entropy: Option<f64>,
+    /// Lower clamp of the actor's log standard deviation (MoPA-RL: -10;
+    /// Stable-Baselines3 uses -20).
+    pub log_std_min: f64,
+    /// Upper clamp of the actor's log standard deviation.
+    pub log_std_max: f64,
+    /// Rewards are multiplied by this in the critic target (MoPA-RL: 0.2 with
+    /// the planner, 10 for plain SAC).
+    pub reward_scale: f64,
+    /// `cpu` (default), `cuda` or `auto`.
+    pub device: DeviceChoice,
+    /// libtorch intra-op threads (libtorch's setting is per process). `None`
+    /// picks 1 on machines with at most 2 cores (the simulator and planner
+    /// need the other core, and libtorch's OpenMP threads spin-wait: on a
+    /// busy 2-core machine 2 threads measured 6 updates/s against 71 with 1
+    /// at 256x256), otherwise the cores up to 4 (small MLPs gain nothing
+    /// from more).
+    pub num_threads: Option<usize>,
+}
+
+impl Default for SacConfig {
+    fn default() -> Self {
+        Self {
+            actor_hidden: vec![256, 256],
+            critic_hidden: vec![256, 256],
+            actor_lr: 3e-4,
+            critic_lr: 3e-4,
+            alpha_lr: 3e-4,
+            adam_beta1: 0.9,
+            adam_beta2: 0.999,
+            adam_eps: 1e-8,
+            batch_size: 256,
+            buffer_size: 1_000_000,
+            gamma: 0.99,
+            tau: 0.005,
+            learning_starts: 10_000,
+            updates_per_step: 1.0,
+            initial_alpha: 1.0,
+            learn_alpha: true,
+            target_entropy: None,
+            log_std_min: -10.0,
+            log_std_max: 2.0,
+            reward_scale: 1.0,
+            device: DeviceChoice::Cpu,
+            num_threads: None,
+        }
+    }
+}
+
+impl SacConfig {
+    /// Checks value ranges; an error names the field and what was expected.
+    pub fn validate(&self) -> Result<()> {
+        let bad =
+            |field: &str, msg: &str| Err(Error::config("<config>", format!("agent.{field}"), msg));
+        if self.actor_hidden.is_empty() || self.actor_hidden.contains(&0) {
+            return bad(
+                "actor_hidden",
+                "expected at least one layer, every width >= 1",
+            );
+        }
+        if self.critic_hidden.is_empty() || self.critic_hidden.contains(&0) {
+            return bad(
+                "critic_hidden",
+                "expected at least one layer, every width >= 1",
+            );
+        }
+        for (name, lr) in [
+            ("actor_lr", self.actor_lr),
+            ("critic_lr", self.critic_lr),
+            ("alpha_lr", self.alpha_lr),
+        ] {
+            if !(lr > 0.0 && lr.is_finite()) {
+                return bad(name, "expected a finite value > 0");
+            }
+        }
+        if !(0.0..1.0).contains(&self.adam_beta1) {
+            return bad("adam_beta1", "expected 0 <= beta1 < 1");
+        }
+        if !(0.0..1.0).contains(&self.adam_beta2) {
+            return bad("adam_beta2", "expected 0 <= beta2 < 1");
+        }
+        if self.adam_eps.is_nan() || self.adam_eps <= 0.0 {
+            return bad("adam_eps", "expected a value > 0");
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size", "expected a value >= 1");
+        }
+        if self.buffer_size == 0 {
+            return bad("buffer_size", "expected a value >= 1");
+        }
+        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
+            return bad("gamma", "expected 0 < gamma <= 1");
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return bad("tau", "expected 0 < tau <= 1");
+        }
+        if !(self.updates_per_step >= 0.0 && self.updates_per_step.is_finite()) {
+            return bad("updates_per_step", "expected a finite value >= 0");
+        }
+        if !(self.initial_alpha > 0.0 && self.initial_alpha.is_finite()) {
+            return bad("initial_alpha", "expected a finite value > 0");
+        }
+        if let Some(h) = self.target_entropy {
+            if !h.is_finite() {
+                return bad("target_entropy", "expected a finite value");
+            }
+        }
+        if !(self.log_std_min.is_finite()
+            && self.log_std_max.is_finite()
+            && self.log_std_min < self.log_std_max)
+        {
+            return bad("log_std_min", "expected finite log_std_min < log_std_max");
+        }
+        if !self.reward_scale.is_finite() {
+            return bad("reward_scale", "expected a finite value");
+        }
+        if self.num_threads == Some(0) {
+            return bad(
+                "num_threads",
+                "expected a value >= 1 (or leave it out for automatic)",
+            );
+        }
+        Ok(())
+    }
+
+    /// The target entropy for an action space of `action_dim` dimensions.
+    pub fn target_entropy_for(&self, action_dim: usize) -> f64 {
+        self.target_entropy.unwrap_or(-(action_dim as f64))
+    }
+
+    /// The intra-op thread count this config asks for.
+    pub fn threads(&self) -> usize {
+        self.num_threads.unwrap_or_else(|| {
+            let cores = std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1);
+            if cores <= 2 {
+                1
+            } else {
+                cores.min(4)
+            }
+        })
+    }
+}
+
+#[typetag::serde(name = "sac")]
+impl AgentConfig for SacConfig {
+    fn build(
+        &self,
+        observation_dim: usize,
+        action_dim: usize,
+        seed: u64,
+    ) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(crate::Sac::new(
+            self.clone(),
+            observation_dim,
+            action_dim,
+            seed,
+        )?))
+    }
+}

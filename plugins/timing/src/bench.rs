@@ -1,0 +1,211 @@
+//! The TOPP benchmark on a `topp_paths.json` file (format in
+//! `shared/bench/README.md`): each path is the not-a-knot cubic spline through
+//! its waypoints, timed under the file's limits.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use waymaker::{Error, MotionLimits, Result};
+
+use crate::curve::PathCurve;
+use crate::topp::{self, ToppSettings};
+
+/// The input file.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ToppPathsFile {
+    /// Velocity limit per joint.
+    pub vel_limit: Vec<f64>,
+    /// Acceleration limit per joint.
+    pub acc_limit: Vec<f64>,
+    /// Waypoints of each path.
+    pub paths: Vec<Vec<Vec<f64>>>,
+}
+
+/// Figures of one path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToppPathResult {
+    /// Index of the path in the file.
+    pub index: usize,
+    /// Duration of the timed motion (s).
+    pub duration_s: f64,
+    /// Compute time (s): spline, program, solve and the timed path; the best
+    /// of the repeats.
+    pub compute_s: f64,
+    /// Median compute time over the repeats (s).
+    pub compute_s_median_of_repeats: f64,
+    /// CPU time of the computing thread (s), best of the repeats: what the
+    /// computation costs when the machine is shared.
+    pub compute_cpu_s: f64,
+    /// Largest |velocity| / limit over the dense sampling.
+    pub max_vel_ratio: f64,
+    /// Largest |acceleration| / limit over the dense sampling.
+    pub max_acc_ratio: f64,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Linear constraints passed to the solver (after simplification).
+    pub linear_rows: usize,
+}
+
+/// The benchmark's report (the keys of `shared/bench/README.md` and more).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToppBenchReport {
+    /// Per-path figures.
+    pub paths: Vec<ToppPathResult>,
+    /// Median duration (s).
+    pub duration_s_median: f64,
+    /// Median of the per-path compute times (s).
+    pub compute_s_median: f64,
+    /// Largest per-path compute time (s).
+    pub compute_s_max: f64,
+    /// Median of the per-path thread CPU times (s).
+    pub compute_cpu_s_median: f64,
+    /// Largest per-path thread CPU time (s).
+    pub compute_cpu_s_max: f64,
+    /// Grid points per path.
+    pub grid_points: usize,
+    /// Dense samples per grid interval used for the ratios.
+    pub dense_samples_per_interval: usize,
+    /// Repeats per path for the compute time.
+    pub repeats: usize,
+    /// Largest velocity ratio over all paths.
+    pub max_vel_ratio: f64,
+    /// Largest acceleration ratio over all paths.
+    pub max_acc_ratio: f64,
+}
+
+/// Options of [`topp_benchmark_with`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToppBenchOptions {
+    /// Grid points per path.
+    pub grid_points: usize,
+    /// Timed repeats per path (the best is reported).
+    pub repeats: usize,
+    /// Dense samples per grid interval for the limit ratios (≥ 10).
+    pub dense_samples_per_interval: usize,
+}
+
+impl Default for ToppBenchOptions {
+    fn default() -> Self {
+        Self {
+            grid_points: topp::DEFAULT_GRID_POINTS,
+            repeats: 5,
+            dense_samples_per_interval: 16,
+        }
+    }
+}
+
+/// Reads a `topp_paths.json` file.
+pub fn read_paths(path: &Path) -> Result<ToppPathsFile> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let file: ToppPathsFile = serde_json::from_str(&text).map_err(|e| {
+        Error::model(
+            path.display().to_string(),
+            format!("line {}", e.line()),
+            format!("{e}; expected {{\"vel_limit\", \"acc_limit\", \"paths\"}}"),
+        )
+    })?;
+    Ok(file)
+}
+
+/// Runs the benchmark with `grid` grid points and default options.
+pub fn topp_benchmark(path: &Path, grid: usize) -> Result<ToppBenchReport> {
+    topp_benchmark_with(
+        path,
+        &ToppBenchOptions {
+            grid_points: grid,
+            ..ToppBenchOptions::default()
+        },
+    )
+}
+
+/// Runs the benchmark.
+pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<ToppBenchReport> {
+    let file = read_paths(path)?;
+    let limits = MotionLimits {
+        velocity: file.vel_limit.clone(),
+        acceleration: file.acc_limit.clone(),
+        jerk: None,
+    };
+    let settings = ToppSettings {
+        grid_points: options.grid_points,
+        ..ToppSettings::default()
+    };
+    let repeats = options.repeats.max(1);
+    let mut results = Vec::with_capacity(file.paths.len());
+    for (index, waypoints) in file.paths.iter().enumerate() {
+        let context = |e: Error| {
+            Error::model(
+                path.display().to_string(),
+                format!("paths[{index}]"),
+                e.to_string(),
+            )
+        };
+        let mut times = Vec::with_capacity(repeats);
+        let mut cpu = Vec::with_capacity(repeats);
+        let mut last = None;
+        for _ in 0..repeats {
+            let cpu_start = thread_cpu_time();
+            let start = Instant::now();
+            let curve = PathCurve::not_a_knot(waypoints).map_err(context)?;
+            let solved = topp::solve(&curve, &limits, &settings).map_err(context)?;
+            times.push(start.elapsed().as_secs_f64());
+            cpu.push(thread_cpu_time() - cpu_start);
+            last = Some(solved);
+        }
+        cpu.sort_by(f64::total_cmp);
+        let (timed, stats) = last.expect("at least one repeat");
+        let (rv, ra) = timed.max_limit_ratios_dense(&limits, options.dense_samples_per_interval);
+        times.sort_by(f64::total_cmp);
+        results.push(ToppPathResult {
+            index,
+            duration_s: crate::timed::ContinuousTrajectory::duration(&timed),
+            compute_s: times[0],
+            compute_s_median_of_repeats: times[times.len() / 2],
+            compute_cpu_s: cpu[0],
+            max_vel_ratio: rv,
+            max_acc_ratio: ra,
+            iterations: stats.iterations,
+            linear_rows: stats.linear_rows,
+        });
+    }
+    let median = |mut v: Vec<f64>| -> f64 {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n == 0 {
+            f64::NAN
+        } else if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        }
+    };
+    Ok(ToppBenchReport {
+        duration_s_median: median(results.iter().map(|r| r.duration_s).collect()),
+        compute_s_median: median(results.iter().map(|r| r.compute_s).collect()),
+        compute_s_max: results.iter().map(|r| r.compute_s).fold(0.0, f64::max),
+        compute_cpu_s_median: median(results.iter().map(|r| r.compute_cpu_s).collect()),
+        compute_cpu_s_max: results.iter().map(|r| r.compute_cpu_s).fold(0.0, f64::max),
+        max_vel_ratio: results.iter().map(|r| r.max_vel_ratio).fold(0.0, f64::max),
+        max_acc_ratio: results.iter().map(|r| r.max_acc_ratio).fold(0.0, f64::max),
+        grid_points: options.grid_points,
+        dense_samples_per_interval: options.dense_samples_per_interval,
+        repeats,
+        paths: results,
+    })
+}
+
+/// CPU time consumed by the calling thread (s).
+fn thread_cpu_time() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID is
+    // supported on every platform libc targets for this crate.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
