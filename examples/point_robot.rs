@@ -10,7 +10,10 @@ use waymaker::testing::{FixedStepParameterizer, PointRobotSim, StraightLinePlann
 use waymaker::{ActionMapping, Agent, AugmentedEnv, NormThreshold, RandomAgent};
 
 fn main() -> waymaker::Result<()> {
-    let sim = PointRobotSim::builder().random_goal(true).horizon(200).build();
+    let sim = PointRobotSim::builder()
+        .random_goal(true)
+        .horizon(200)
+        .build();
     let mut env = AugmentedEnv::builder(Box::new(sim))
         .planner(Box::new(StraightLinePlanner))
         .time_parameterizer(Box::new(FixedStepParameterizer::new(0.05)))

@@ -33,6 +33,10 @@ enum Command {
     /// List, show and check the preset configs.
     #[command(subcommand)]
     Config(commands::config::Command),
+    /// Solve a scene file's queries and write the paths (bench path-file format).
+    Plan(commands::plan::Args),
+    /// Export a task's static planning scene (bench scene format).
+    Scene(commands::scene::Args),
     /// Benchmarks that print JSON.
     #[command(subcommand)]
     Bench(commands::bench::Command),
@@ -49,6 +53,8 @@ fn main() -> ExitCode {
         Command::Explore(a) => commands::explore::run(a),
         Command::Config(c) => commands::config::run(c),
         Command::Bench(c) => commands::bench::run(c),
+        Command::Plan(a) => commands::plan::run(a),
+        Command::Scene(a) => commands::scene::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -96,6 +102,9 @@ mod waymaker_plugins {
         std::hint::black_box((
             std::any::type_name::<waymaker_robot::PlanningScene>(),
             std::any::type_name::<waymaker_timing::TimedPath>(),
+            std::any::type_name::<waymaker_sac::SacConfig>(),
+            std::any::type_name::<waymaker_planners::RrtConnectConfig>(),
+            std::any::type_name::<waymaker_rapier::PusherConfig>(),
         ));
     }
 }

@@ -58,7 +58,11 @@ fn a_short_train_run_writes_metrics_checkpoint_and_plot() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write_config(dir.path(), "point.toml", POINT);
     let out = waymaker(&["train", &cfg, "--quiet", "--out", "run"], dir.path());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let run = dir.path().join("run");
     for f in [
         "config.toml",
@@ -82,40 +86,86 @@ fn resume_continues_counters_and_metrics_without_gap_or_duplicate() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write_config(dir.path(), "point.toml", POINT);
     let first = waymaker(
-        &["train", &cfg, "--quiet", "--out", "run", "--total-env-steps", "1000"],
+        &[
+            "train",
+            &cfg,
+            "--quiet",
+            "--out",
+            "run",
+            "--total-env-steps",
+            "1000",
+        ],
         dir.path(),
     );
-    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
     let before = rows(&dir.path().join("run/episodes.jsonl")).len();
     let second = waymaker(
-        &["train", "--quiet", "--resume", "run", "--total-env-steps", "3000"],
+        &[
+            "train",
+            "--quiet",
+            "--resume",
+            "run",
+            "--total-env-steps",
+            "3000",
+        ],
         dir.path(),
     );
-    assert!(second.status.success(), "{}", String::from_utf8_lossy(&second.stderr));
+    assert!(
+        second.status.success(),
+        "{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
     let all = rows(&dir.path().join("run/episodes.jsonl"));
     assert!(all.len() > before);
     let episodes: Vec<u64> = all
         .iter()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["episode"].as_u64().unwrap())
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["episode"]
+                .as_u64()
+                .unwrap()
+        })
         .collect();
     assert_eq!(episodes, (0..episodes.len() as u64).collect::<Vec<_>>());
     let steps: Vec<u64> = all
         .iter()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["env_steps"].as_u64().unwrap())
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["env_steps"]
+                .as_u64()
+                .unwrap()
+        })
         .collect();
     assert!(steps.windows(2).all(|w| w[0] < w[1]));
     assert!(*steps.last().unwrap() >= 3000);
     // CSV and JSONL stay in step.
-    assert_eq!(rows(&dir.path().join("run/episodes.csv")).len(), all.len() + 1);
+    assert_eq!(
+        rows(&dir.path().join("run/episodes.csv")).len(),
+        all.len() + 1
+    );
 }
 
 #[test]
 fn bad_configs_give_one_line_errors_and_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("unknown-type", POINT.replace("type = \"random\"", "type = \"randm\""), "randm"),
-        ("misspelt", POINT.replace("horizon = 60", "horizont = 60"), "horizont"),
-        ("negative-eta", POINT.replace("eta = 0.1", "eta = -0.1"), "router.eta"),
+        (
+            "unknown-type",
+            POINT.replace("type = \"random\"", "type = \"randm\""),
+            "randm",
+        ),
+        (
+            "misspelt",
+            POINT.replace("horizon = 60", "horizont = 60"),
+            "horizont",
+        ),
+        (
+            "negative-eta",
+            POINT.replace("eta = 0.1", "eta = -0.1"),
+            "router.eta",
+        ),
         ("wrong-toml", POINT.replace("[agent]", "[agent"), "line"),
     ];
     for (name, text, needle) in cases {
@@ -124,7 +174,10 @@ fn bad_configs_give_one_line_errors_and_exit_code_2() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
-        assert!(err.contains(needle) && err.contains(&format!("{name}.toml")), "{name}: {err}");
+        assert!(
+            err.contains(needle) && err.contains(&format!("{name}.toml")),
+            "{name}: {err}"
+        );
     }
     let out = waymaker(&["train", "missing.toml"], dir.path());
     assert_eq!(out.status.code(), Some(2));
@@ -138,7 +191,15 @@ fn sigint_during_training_leaves_a_loadable_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write_config(dir.path(), "point.toml", POINT);
     let mut child = Command::new(BIN)
-        .args(["train", &cfg, "--quiet", "--out", "run", "--total-env-steps", "100000000"])
+        .args([
+            "train",
+            &cfg,
+            "--quiet",
+            "--out",
+            "run",
+            "--total-env-steps",
+            "100000000",
+        ])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -170,29 +231,63 @@ fn sigint_during_training_leaves_a_loadable_checkpoint() {
     );
     // The checkpoint loads: evaluation and resume both work from it.
     let out = waymaker(&["eval", "run", "--episodes", "2"], dir.path());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let more = (steps + 500).to_string();
     let out = waymaker(
-        &["train", "--quiet", "--resume", "run", "--total-env-steps", &more],
+        &[
+            "train",
+            "--quiet",
+            "--resume",
+            "run",
+            "--total-env-steps",
+            &more,
+        ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
 fn every_preset_parses_and_builds() {
     let out = Command::new(BIN).args(["config", "list"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let listing = String::from_utf8_lossy(&out.stdout);
     for task in ["pusher-4obs", "pusher-2obs", "reacher-4obs"] {
         for kind in ["mp-sac", "sac"] {
             let name = format!("{task}-{kind}");
             assert!(listing.contains(&name), "{listing}");
-            let show = Command::new(BIN).args(["config", "show", &name]).output().unwrap();
+            let show = Command::new(BIN)
+                .args(["config", "show", &name])
+                .output()
+                .unwrap();
             assert!(String::from_utf8_lossy(&show.stdout).contains(&format!("name = \"{name}\"")));
         }
     }
-    let check = Command::new(BIN).args(["config", "check"]).output().unwrap();
-    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
-    assert_eq!(String::from_utf8_lossy(&check.stdout).matches("ok ").count(), 6);
+    let check = Command::new(BIN)
+        .args(["config", "check"])
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&check.stdout)
+            .matches("ok ")
+            .count(),
+        6
+    );
 }

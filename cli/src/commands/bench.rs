@@ -9,6 +9,12 @@ pub enum Command {
     Validity(super::bench_validity::Args),
     /// Time-optimal parameterization of the paths of a TOPP bench file.
     Topp(super::bench_topp::Args),
+    /// Solve every query of scene files with a planner.
+    Plan(super::bench_plan::Args),
+    /// Env steps and physics substeps per second of a task.
+    Sim(super::bench_sim::Args),
+    /// SAC gradient updates per second.
+    Sac(super::bench_sac::Args),
 }
 
 /// Runs the benchmark.
@@ -16,5 +22,8 @@ pub fn run(cmd: Command) -> Result<()> {
     match cmd {
         Command::Validity(a) => super::bench_validity::run(a),
         Command::Topp(a) => super::bench_topp::run(a),
+        Command::Sac(a) => super::bench_sac::run(a),
+        Command::Plan(a) => super::bench_plan::run(a),
+        Command::Sim(a) => super::bench_sim::run(a),
     }
 }

@@ -11,9 +11,13 @@ pub struct Args {
     /// The paths file (format in shared/bench/README.md).
     #[arg(long)]
     pub paths: PathBuf,
-    /// Grid points per path.
+    /// Grid points of the cone program per path.
     #[arg(long, default_value_t = waymaker_timing::topp::DEFAULT_GRID_POINTS)]
     pub grid: usize,
+    /// Parts each program interval is split into by the refinement (1: the
+    /// cone program's solution as is).
+    #[arg(long, default_value_t = waymaker_timing::topp::DEFAULT_REFINE_FACTOR)]
+    pub refine_factor: usize,
     /// Timed repeats per path; the best is reported as `compute_s`.
     #[arg(long, default_value_t = 5)]
     pub repeats: usize,
@@ -34,6 +38,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.paths,
         &waymaker_timing::bench::ToppBenchOptions {
             grid_points: args.grid,
+            refine_factor: args.refine_factor,
             repeats: args.repeats.max(1),
             dense_samples_per_interval: args.dense,
         },

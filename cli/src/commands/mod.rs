@@ -1,13 +1,18 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bench_plan;
+pub mod bench_sac;
+pub mod bench_sim;
 pub mod bench_topp;
 pub mod bench_validity;
 pub mod compare;
 pub mod config;
 pub mod eval;
 pub mod explore;
+pub mod plan;
 pub mod render;
+pub mod scene;
 pub mod train;
 
 /// A user error found by the CLI itself (exit code 2).

@@ -45,6 +45,8 @@ pub struct ToppPathResult {
     pub iterations: u32,
     /// Linear constraints passed to the solver (after simplification).
     pub linear_rows: usize,
+    /// Grid points of the returned timing (after the refinement).
+    pub output_grid_points: usize,
 }
 
 /// The benchmark's report (the keys of `shared/bench/README.md` and more).
@@ -62,9 +64,12 @@ pub struct ToppBenchReport {
     pub compute_cpu_s_median: f64,
     /// Largest per-path thread CPU time (s).
     pub compute_cpu_s_max: f64,
-    /// Grid points per path.
+    /// Grid points of the cone program per path.
     pub grid_points: usize,
-    /// Dense samples per grid interval used for the ratios.
+    /// Parts each program interval is split into by the refinement.
+    pub refine_factor: usize,
+    /// Dense samples per grid interval (of the returned timing) used for the
+    /// ratios.
     pub dense_samples_per_interval: usize,
     /// Repeats per path for the compute time.
     pub repeats: usize,
@@ -72,13 +77,25 @@ pub struct ToppBenchReport {
     pub max_vel_ratio: f64,
     /// Largest acceleration ratio over all paths.
     pub max_acc_ratio: f64,
+    /// Same-process yardstick for a noisy machine: thread CPU time (s,
+    /// median) of one fixed solve, the cone program of path 0 on
+    /// [`REFERENCE_GRID_POINTS`] points without refinement, timed before and
+    /// after the paths.
+    pub reference_cpu_s: f64,
+    /// `compute_cpu_s_median / reference_cpu_s`.
+    pub compute_cpu_ratio_to_reference: f64,
 }
+
+/// Grid of the reference solve of [`ToppBenchReport::reference_cpu_s`].
+pub const REFERENCE_GRID_POINTS: usize = 220;
 
 /// Options of [`topp_benchmark_with`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ToppBenchOptions {
-    /// Grid points per path.
+    /// Grid points of the cone program per path.
     pub grid_points: usize,
+    /// Refinement factor (see [`ToppSettings::refine_factor`]).
+    pub refine_factor: usize,
     /// Timed repeats per path (the best is reported).
     pub repeats: usize,
     /// Dense samples per grid interval for the limit ratios (≥ 10).
@@ -89,6 +106,7 @@ impl Default for ToppBenchOptions {
     fn default() -> Self {
         Self {
             grid_points: topp::DEFAULT_GRID_POINTS,
+            refine_factor: topp::DEFAULT_REFINE_FACTOR,
             repeats: 5,
             dense_samples_per_interval: 16,
         }
@@ -129,9 +147,30 @@ pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<To
     };
     let settings = ToppSettings {
         grid_points: options.grid_points,
+        refine_factor: options.refine_factor,
         ..ToppSettings::default()
     };
     let repeats = options.repeats.max(1);
+    let reference_settings = ToppSettings {
+        grid_points: REFERENCE_GRID_POINTS,
+        refine_factor: 1,
+        ..ToppSettings::default()
+    };
+    let mut reference_cpu = Vec::new();
+    let reference = |cpu: &mut Vec<f64>| -> Result<()> {
+        let Some(waypoints) = file.paths.first() else {
+            return Ok(());
+        };
+        for _ in 0..repeats {
+            let start = thread_cpu_time();
+            let curve = PathCurve::not_a_knot(waypoints)?;
+            topp::solve(&curve, &limits, &reference_settings)?;
+            cpu.push(thread_cpu_time() - start);
+        }
+        Ok(())
+    };
+    reference(&mut reference_cpu)
+        .map_err(|e| Error::model(path.display().to_string(), "paths[0]", e.to_string()))?;
     let mut results = Vec::with_capacity(file.paths.len());
     for (index, waypoints) in file.paths.iter().enumerate() {
         let context = |e: Error| {
@@ -167,8 +206,11 @@ pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<To
             max_acc_ratio: ra,
             iterations: stats.iterations,
             linear_rows: stats.linear_rows,
+            output_grid_points: stats.grid_points,
         });
     }
+    reference(&mut reference_cpu)
+        .map_err(|e| Error::model(path.display().to_string(), "paths[0]", e.to_string()))?;
     let median = |mut v: Vec<f64>| -> f64 {
         v.sort_by(f64::total_cmp);
         let n = v.len();
@@ -180,15 +222,20 @@ pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<To
             0.5 * (v[n / 2 - 1] + v[n / 2])
         }
     };
+    let reference_cpu_s = median(reference_cpu);
+    let compute_cpu_s_median = median(results.iter().map(|r| r.compute_cpu_s).collect());
     Ok(ToppBenchReport {
+        reference_cpu_s,
+        compute_cpu_ratio_to_reference: compute_cpu_s_median / reference_cpu_s,
         duration_s_median: median(results.iter().map(|r| r.duration_s).collect()),
         compute_s_median: median(results.iter().map(|r| r.compute_s).collect()),
         compute_s_max: results.iter().map(|r| r.compute_s).fold(0.0, f64::max),
-        compute_cpu_s_median: median(results.iter().map(|r| r.compute_cpu_s).collect()),
+        compute_cpu_s_median,
         compute_cpu_s_max: results.iter().map(|r| r.compute_cpu_s).fold(0.0, f64::max),
         max_vel_ratio: results.iter().map(|r| r.max_vel_ratio).fold(0.0, f64::max),
         max_acc_ratio: results.iter().map(|r| r.max_acc_ratio).fold(0.0, f64::max),
         grid_points: options.grid_points,
+        refine_factor: options.refine_factor,
         dense_samples_per_interval: options.dense_samples_per_interval,
         repeats,
         paths: results,

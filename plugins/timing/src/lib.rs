@@ -27,15 +27,17 @@
 //!
 //! ## Grid size
 //!
-//! On `shared/bench/topp_paths.json` the duration converges roughly as
-//! `O(Δs²)` (median over the 20 paths: 20.95 s at 50 points, 20.21 s at 106,
-//! 20.00 s at 160, 19.96 s at 200, 19.95 s at 250, 19.92 s at 400, 19.90 s
-//! at 1000), always from above, because the limits hold on the continuous
-//! motion. The largest per-path excess over the 1000-point solution is
-//! 1.2 % at 160 points, 0.52 % at 200, 0.27 % at 250. The default,
-//! [`topp::DEFAULT_GRID_POINTS`] = 220, keeps every path within 0.5 % of
-//! its 1000-point value (an upper bound of the continuous optimum, which no
-//! exactly feasible timing beats).
+//! The cone program is solved on [`topp::DEFAULT_GRID_POINTS`] = 60 points
+//! (graded towards the rest points) and its solution refined on a 4× finer
+//! grid ([`topp::DEFAULT_REFINE_FACTOR`], 237 points; see [`topp`]). On
+//! `shared/bench/topp_paths.json` the largest per-path excess over the
+//! 2000-point program (median 19.899 s) is 0.31 % (median duration 19.943 s);
+//! 40 points give 0.73 %, 50 give 0.43 %. Without the refinement
+//! (`refine_factor = 1`) the program itself needs about 190 points for
+//! 0.45 % (210: 0.40 %), at roughly four times the compute time. The
+//! duration converges from above, because the limits hold on the continuous
+//! motion, so the 2000-point value is an upper bound of the continuous
+//! optimum.
 #![warn(missing_docs)]
 
 pub mod bench;

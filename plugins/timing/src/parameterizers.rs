@@ -42,6 +42,11 @@ pub struct ToppConfig {
     pub tolerance: f64,
     /// Interior-point iteration limit.
     pub max_iterations: u32,
+    /// Parts each program interval is split into by the refinement (1: the
+    /// program's solution as is); see [`ToppSettings::refine_factor`].
+    pub refine_factor: usize,
+    /// Sweeps of the refinement; see [`ToppSettings::refine_sweeps`].
+    pub refine_sweeps: usize,
 }
 
 impl Default for ToppConfig {
@@ -52,6 +57,8 @@ impl Default for ToppConfig {
             grid_points: s.grid_points,
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
+            refine_factor: s.refine_factor,
+            refine_sweeps: s.refine_sweeps,
         }
     }
 }
@@ -62,6 +69,8 @@ impl ToppConfig {
             grid_points: self.grid_points,
             tolerance: self.tolerance,
             max_iterations: self.max_iterations,
+            refine_factor: self.refine_factor,
+            refine_sweeps: self.refine_sweeps,
         }
     }
 
@@ -71,6 +80,13 @@ impl ToppConfig {
                 "<time_parameterizer>",
                 format!("{kind}.grid_points"),
                 format!("is {}; expected at least 3", self.grid_points),
+            ));
+        }
+        if self.refine_factor == 0 {
+            return Err(Error::config(
+                "<time_parameterizer>",
+                format!("{kind}.refine_factor"),
+                "is 0; expected at least 1 (1: no refinement)",
             ));
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {

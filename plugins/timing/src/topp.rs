@@ -34,9 +34,33 @@
 //! **Pre-simplification.** All the constraints of an interval live in the
 //! plane `(b_k, b_{k+1})`. Clipping that plane by each of them gives the
 //! feasible polygon; only the constraints that make one of its edges are
-//! passed to the solver (typically 2–4 of the `9 × dof` per interval), so
-//! the cone program stays small: `3M` variables, about `10M` rows, sparse
-//! (CSC built directly).
+//! passed to the solver (a chain of nearly collinear edges becomes its chord,
+//! which cuts off at most 0.1 % of `b`), so the cone program stays small:
+//! `3M` variables, about `6M` linear rows and `2M` 3-D cones, sparse (CSC
+//! built directly). Iterative refinement and equilibration are off (they
+//! cost ~45 % of the time here and change neither the iterations nor the
+//! result); whatever the tolerance leaves is removed by scaling `b` so that
+//! every constraint (kept or not) holds exactly.
+//!
+//! **Grid.** Each path piece gets points in proportion to its joint-space
+//! length, and next to every rest point (ends, corners) the grid is graded
+//! geometrically down to the length of the acceleration phase from rest,
+//! where one long interval with linear `b` would lose `O(Δs)`.
+//!
+//! **Refinement** ([`ToppSettings::refine_factor`] `= F > 1`). The program is
+//! solved on `N` points; then every interval is split into `F` parts (the
+//! linear interpolation of the solution is feasible there: the Bernstein
+//! coefficients of a part are convex combinations of the whole interval's)
+//! and [`ToppSettings::refine_sweeps`] forward-and-backward sweeps of exact
+//! coordinate ascent raise `b` at each grid point to the largest value the
+//! constraints of its two intervals allow. `b` only ever rises, so the timing
+//! only gets faster, and every limit still holds on the continuous motion.
+//! This recovers most of the `O(Δs²)` discretisation loss of the coarse
+//! program at a small fraction of the cost of a program on `F N` points: on
+//! the benchmark paths, `N = 60, F = 4` is within 0.32 % of the 2000-point
+//! program (the program alone needs `N ≈ 190` for 0.5 %), at about a
+//! quarter of the compute time of a 220-point program. `F = 1` returns the
+//! program's solution unchanged.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -57,27 +81,47 @@ pub struct ToppSettings {
     pub tolerance: f64,
     /// Iteration limit of the interior-point solver.
     pub max_iterations: u32,
+    /// Each interval of the program's solution is split into this many
+    /// parts and the path speed at the new grid raised by [`refine_sweeps`]
+    /// sweeps of exact coordinate ascent (see the module docs); 1 returns
+    /// the program's solution itself.
+    ///
+    /// [`refine_sweeps`]: ToppSettings::refine_sweeps
+    pub refine_factor: usize,
+    /// Forward-and-backward sweeps of the refinement.
+    pub refine_sweeps: usize,
 }
 
 impl Default for ToppSettings {
     fn default() -> Self {
         Self {
             grid_points: DEFAULT_GRID_POINTS,
-            tolerance: 1e-6,
+            tolerance: 1e-4,
             max_iterations: 100,
+            refine_factor: DEFAULT_REFINE_FACTOR,
+            refine_sweeps: DEFAULT_REFINE_SWEEPS,
         }
     }
 }
 
-/// Default grid size: on the benchmark paths it keeps every duration within
-/// 0.5 % of the 1000-point solution (see the crate docs).
-pub const DEFAULT_GRID_POINTS: usize = 220;
+/// Default grid size of the program: with [`DEFAULT_REFINE_FACTOR`] it keeps
+/// every benchmark duration within 0.5 % of the 2000-point solution (see the
+/// crate docs).
+pub const DEFAULT_GRID_POINTS: usize = 60;
+
+/// Default refinement: every interval of the program split in 4.
+pub const DEFAULT_REFINE_FACTOR: usize = 4;
+
+/// Default number of refinement sweeps.
+pub const DEFAULT_REFINE_SWEEPS: usize = 2;
 
 /// Figures of one solve.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ToppStats {
-    /// Grid points used.
+    /// Grid points of the returned timing (after the refinement).
     pub grid_points: usize,
+    /// Grid points of the cone program.
+    pub solver_grid_points: usize,
     /// Linear constraints kept after the per-interval simplification.
     pub linear_rows: usize,
     /// Linear constraints before it.
@@ -109,6 +153,11 @@ pub fn solve(
             "topp tolerance is {}; expected a finite value > 0",
             settings.tolerance
         )));
+    }
+    if settings.refine_factor == 0 {
+        return Err(Error::InvalidInput(
+            "topp refine_factor is 0; expected at least 1 (1: no refinement)".into(),
+        ));
     }
     if settings.grid_points < 3 {
         return Err(Error::InvalidInput(format!(
@@ -147,16 +196,14 @@ pub fn solve(
     } else {
         finite[finite.len() / 2]
     };
-    let subdiv: usize = std::env::var("WM_SUB").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
 
     // Constraints in x = b / σ, simplified per interval.
     let mut rows: Vec<Row> = Vec::with_capacity(4 * m);
-    let mut half_planes: Vec<[f64; 2]> = Vec::with_capacity(9 * dof * subdiv);
+    let mut half_planes: Vec<[f64; 2]> = Vec::with_capacity(9 * dof);
     let mut before = 0;
     let mut polygon = Polygon::default();
     let mut merged: Vec<[f64; 2]> = Vec::with_capacity(8);
-    let chord_eps: f64 = env_or("WM_EPS", 1e-4);
-    let mut all_planes: Vec<[f64; 2]> = Vec::with_capacity(9 * dof * subdiv * m);
+    let mut all_planes: Vec<[f64; 2]> = Vec::with_capacity(9 * dof * m);
     let mut all_offsets: Vec<usize> = Vec::with_capacity(m + 1);
     all_offsets.push(0);
     let mut scratch = EvalScratch::new(dof);
@@ -169,7 +216,7 @@ pub fn solve(
             grid[k + 1],
             limits,
             sigma,
-            subdiv,
+            1,
             &mut scratch,
             &mut half_planes,
         );
@@ -197,7 +244,7 @@ pub fn solve(
                     polygon.clip(*n, label as i32);
                 }
                 merged.clear();
-                polygon.supporting_rows(&half_planes, chord_eps, &mut merged);
+                polygon.supporting_rows(&half_planes, CHORD_TOLERANCE, &mut merged);
                 rows.extend(merged.iter().map(|&n| Row { k, n }));
             }
         }
@@ -284,32 +331,23 @@ pub fn solve(
 
     let solver_settings = DefaultSettings::<f64> {
         verbose: false,
-        tol_gap_abs: env_or("WM_TOL", settings.tolerance),
-        tol_gap_rel: env_or("WM_TOL", settings.tolerance),
-        tol_feas: env_or("WM_FEAS", 1e-8),
+        tol_gap_abs: settings.tolerance,
+        tol_gap_rel: settings.tolerance,
+        // Residual violations are removed by the rescaling below.
+        tol_feas: 0.1 * settings.tolerance,
         max_iter: settings.max_iterations,
         presolve_enable: false,
-        iterative_refinement_enable: env_or("WM_IR", 2u32) > 0,
-        iterative_refinement_max_iter: env_or("WM_IR", 2u32),
-        equilibrate_enable: env_or("WM_EQ", 1u32) > 0,
-        equilibrate_max_iter: env_or("WM_EQI", 10u32),
-        static_regularization_constant: env_or("WM_SREG", 1e-8),
+        // Measured on the benchmark paths: refinement and Ruiz
+        // equilibration cost ~45 % of the time and change neither the
+        // iteration count nor the duration (the program is well scaled by
+        // σ, and the rescaling below removes what the tolerance leaves).
+        iterative_refinement_enable: false,
+        equilibrate_enable: false,
         ..DefaultSettings::default()
     };
-    let t0 = std::time::Instant::now();
     let mut solver = DefaultSolver::new(&pmat, &q, &a, &rhs, &cones, solver_settings)
         .map_err(|e| Error::Solver(format!("clarabel setup: {e:?}")))?;
-    let t1 = std::time::Instant::now();
     solver.solve();
-    if std::env::var("WM_DEBUG").is_ok() {
-        eprintln!(
-            "n={n} rows={r} lin={n_lin} nnzA={} iters={} setup={:.3}ms solve={:.3}ms",
-            a.nzval.len(),
-            solver.solution.iterations,
-            (t1 - t0).as_secs_f64() * 1e3,
-            t1.elapsed().as_secs_f64() * 1e3
-        );
-    }
     let status = solver.solution.status;
     if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
         return Err(Error::Solver(format!(
@@ -333,14 +371,35 @@ pub fn solve(
         }
     }
     let rescale = if worst > 1.0 { 1.0 / worst } else { 1.0 };
-    let b: Vec<f64> = x.iter().map(|v| v * rescale * sigma).collect();
+    for v in x.iter_mut() {
+        *v *= rescale;
+    }
+    let solver_grid_points = grid.len();
+    let factor = settings.refine_factor;
+    let (grid, x) = if factor > 1 {
+        refine(
+            curve,
+            limits,
+            sigma,
+            &grid,
+            &piece_of,
+            &x,
+            &fixed,
+            factor,
+            settings.refine_sweeps,
+        )
+    } else {
+        (grid, x)
+    };
+    let b: Vec<f64> = x.iter().map(|v| v * sigma).collect();
     if b.iter().any(|v| !v.is_finite()) {
         return Err(Error::Solver(
             "time-optimal parameterization produced a non-finite path speed".into(),
         ));
     }
     let stats = ToppStats {
-        grid_points: m + 1,
+        grid_points: grid.len(),
+        solver_grid_points,
         linear_rows: rows.len(),
         linear_rows_before: before,
         iterations: solver.solution.iterations,
@@ -348,6 +407,122 @@ pub fn solve(
     };
     let timed = TimedPath::new(curve.clone(), grid, b)?;
     Ok((timed, stats))
+}
+
+/// Splits every interval into `factor` parts and raises the path speed at
+/// the grid points by coordinate ascent: each sweep sets every free point to
+/// the largest `x` that the exact constraints of its two intervals allow with
+/// its neighbours held (forward, then backward). Starts from the linear
+/// interpolation of `x`, which is feasible on the finer grid (the Bernstein
+/// coefficients of a part are convex combinations of the whole interval's),
+/// and only ever raises `x`, so the timing only gets faster and stays within
+/// the limits.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    curve: &PathCurve,
+    limits: &MotionLimits,
+    sigma: f64,
+    grid: &[f64],
+    piece_of: &[usize],
+    x: &[f64],
+    fixed: &[bool],
+    factor: usize,
+    sweeps: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let m = grid.len() - 1;
+    let mf = m * factor;
+    let mut fg = Vec::with_capacity(mf + 1);
+    let mut fx = Vec::with_capacity(mf + 1);
+    let mut ffixed = Vec::with_capacity(mf + 1);
+    let mut fpiece = Vec::with_capacity(mf);
+    for k in 0..m {
+        for i in 0..factor {
+            let l = i as f64 / factor as f64;
+            fg.push(if i == 0 {
+                grid[k]
+            } else {
+                grid[k] + l * (grid[k + 1] - grid[k])
+            });
+            fx.push(if i == 0 {
+                x[k]
+            } else {
+                (1.0 - l) * x[k] + l * x[k + 1]
+            });
+            ffixed.push(i == 0 && fixed[k]);
+            fpiece.push(piece_of[k]);
+        }
+    }
+    fg.push(grid[m]);
+    fx.push(x[m]);
+    ffixed.push(fixed[m]);
+    let dof = curve.dof();
+    let mut w = EvalScratch::new(dof);
+    let mut planes = Vec::with_capacity(9 * dof * mf);
+    let mut off = Vec::with_capacity(mf + 1);
+    off.push(0);
+    for k in 0..mf {
+        interval_half_planes(
+            curve,
+            fpiece[k],
+            fg[k],
+            fg[k + 1],
+            limits,
+            sigma,
+            1,
+            &mut w,
+            &mut planes,
+        );
+        off.push(planes.len());
+    }
+    let raise = |k: usize, fx: &mut Vec<f64>| {
+        let mut hi = f64::INFINITY;
+        let mut lo = 0.0_f64;
+        if k > 0 {
+            for n in &planes[off[k - 1]..off[k]] {
+                let r = 1.0 - n[0] * fx[k - 1];
+                if n[1] > 0.0 {
+                    hi = hi.min(r / n[1]);
+                } else if n[1] < 0.0 {
+                    lo = lo.max(r / n[1]);
+                }
+            }
+        }
+        if k < mf {
+            for n in &planes[off[k]..off[k + 1]] {
+                let r = 1.0 - n[1] * fx[k + 1];
+                if n[0] > 0.0 {
+                    hi = hi.min(r / n[0]);
+                } else if n[0] < 0.0 {
+                    lo = lo.max(r / n[0]);
+                }
+            }
+        }
+        if hi.is_finite() && hi >= lo && hi > fx[k] {
+            fx[k] = hi;
+        }
+    };
+    let free: Vec<usize> = (1..mf).filter(|&k| !ffixed[k]).collect();
+    for _ in 0..sweeps {
+        for &k in &free {
+            raise(k, &mut fx);
+        }
+        for &k in free.iter().rev() {
+            raise(k, &mut fx);
+        }
+    }
+    // Remove rounding: every constraint holds exactly after this scaling.
+    let mut worst = 0.0_f64;
+    for k in 0..mf {
+        for n in &planes[off[k]..off[k + 1]] {
+            worst = worst.max(n[0] * fx[k] + n[1] * fx[k + 1]);
+        }
+    }
+    if worst > 1.0 {
+        for v in fx.iter_mut() {
+            *v /= worst;
+        }
+    }
+    (fg, fx)
 }
 
 /// Scratch buffers for curve evaluation.
@@ -434,8 +609,16 @@ fn interval_half_planes(
             ];
             let iv = sigma / (limits.velocity[j] * limits.velocity[j]);
             for i in 0..6 {
-                let wa = if i < 5 { (5 - i) as f64 / 5.0 * f[i] } else { 0.0 };
-                let wb = if i > 0 { i as f64 / 5.0 * f[i - 1] } else { 0.0 };
+                let wa = if i < 5 {
+                    (5 - i) as f64 / 5.0 * f[i]
+                } else {
+                    0.0
+                };
+                let wb = if i > 0 {
+                    i as f64 / 5.0 * f[i - 1]
+                } else {
+                    0.0
+                };
                 out.push([
                     (wa * ba[0] + wb * bb[0]) * iv,
                     (wa * ba[1] + wb * bb[1]) * iv,
@@ -443,10 +626,6 @@ fn interval_half_planes(
             }
         }
     }
-}
-
-fn env_or<T: std::str::FromStr>(name: &str, d: T) -> T {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(d)
 }
 
 /// Grid of `grid_points` points that contains every knot. Each piece gets
@@ -539,7 +718,11 @@ fn build_grid(
                 inner.push(if side == 0 { s0 + ell } else { s1 - ell });
             } else {
                 // No room: a uniform-looking point keeps the count.
-                inner.push(if side == 0 { s0 + 0.5 * h } else { s1 - 0.5 * h });
+                inner.push(if side == 0 {
+                    s0 + 0.5 * h
+                } else {
+                    s1 - 0.5 * h
+                });
             }
         }
         inner.sort_by(f64::total_cmp);
@@ -649,6 +832,11 @@ fn csc_from_entries(m: usize, n: usize, entries: &[(usize, usize, f64)]) -> CscM
     }
     CscMatrix::new(m, n, colptr, rowval, nzval)
 }
+
+/// Relative slack up to which a chain of polygon edges is replaced by its
+/// chord ([`Polygon::supporting_rows`]): at most 0.1 % of `b` at the cut-off
+/// vertices, measured 0.007 % of the duration on the benchmark paths.
+const CHORD_TOLERANCE: f64 = 1e-3;
 
 const BOX: f64 = 1e6;
 const BOX_UPPER_0: i32 = -1;

@@ -152,6 +152,40 @@ fn finer_grid_is_never_longer_beyond_discretisation_error() {
 }
 
 #[test]
+fn refinement_is_faster_than_the_program_and_keeps_the_limits_on_dense_samples() {
+    let curve = PathCurve::not_a_knot(&bench_like_path()).unwrap();
+    let limits = limits4();
+    let solve = |grid_points, refine_factor| {
+        topp::solve(
+            &curve,
+            &limits,
+            &ToppSettings {
+                grid_points,
+                refine_factor,
+                ..ToppSettings::default()
+            },
+        )
+        .unwrap()
+    };
+    let (plain, plain_stats) = solve(60, 1);
+    let (refined, stats) = solve(60, 4);
+    assert_eq!(plain_stats.grid_points, plain_stats.solver_grid_points);
+    assert_eq!(stats.solver_grid_points, plain_stats.solver_grid_points);
+    assert_eq!(stats.grid_points, 4 * (stats.solver_grid_points - 1) + 1);
+    let (tp, tr) = (plain.duration(), refined.duration());
+    assert!(tr <= tp, "refined {tr} slower than the program's {tp}");
+    // Close to the fine program (which is itself an upper bound of the optimum).
+    let (fine, _) = solve(400, 1);
+    assert!(
+        tr <= fine.duration() * 1.005,
+        "{tr} vs fine {}",
+        fine.duration()
+    );
+    let (rv, ra) = refined.max_limit_ratios_dense(&limits, 16);
+    assert!(rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-9, "{rv} {ra}");
+}
+
+#[test]
 fn linear_path_stops_at_corners_and_matches_trapezoidal() {
     let w = vec![
         vec![0.0, 0.0],
@@ -469,6 +503,14 @@ fn topp_settings_reject_a_too_small_grid() {
         ..ToppSettings::default()
     };
     assert!(topp::solve(&c, &limits4(), &s).is_err());
+    let s = ToppSettings {
+        refine_factor: 0,
+        ..ToppSettings::default()
+    };
+    assert!(topp::solve(&c, &limits4(), &s)
+        .unwrap_err()
+        .to_string()
+        .contains("refine_factor"));
 }
 
 fn arb_path() -> impl Strategy<Value = Vec<Vec<f64>>> {

@@ -1,0 +1,56 @@
+//! A state checker that counts its calls, for benchmarks.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use waymaker::{JointLimits, StateValidityChecker};
+
+/// Wraps a checker and counts every [`StateValidityChecker::is_valid`] call.
+///
+/// ```
+/// use std::sync::Arc;
+/// use waymaker::StateValidityChecker;
+/// use waymaker_planners::counting::CountingChecker;
+/// let c = CountingChecker::new(Arc::new(waymaker::testing::BoxWorld::default()));
+/// c.is_valid(&[0.9, 0.9]);
+/// assert_eq!(c.take(), 1);
+/// assert_eq!(c.count(), 0);
+/// ```
+pub struct CountingChecker {
+    inner: Arc<dyn StateValidityChecker>,
+    count: AtomicU64,
+}
+
+impl CountingChecker {
+    /// Counts the calls to `inner`.
+    pub fn new(inner: Arc<dyn StateValidityChecker>) -> Self {
+        Self {
+            inner,
+            count: AtomicU64::new(0),
+        }
+    }
+
+    /// Calls so far.
+    pub fn count(&self) -> u64 {
+        self.count.load(Ordering::Relaxed)
+    }
+
+    /// Returns the calls so far and resets the count.
+    pub fn take(&self) -> u64 {
+        self.count.swap(0, Ordering::Relaxed)
+    }
+}
+
+impl StateValidityChecker for CountingChecker {
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+    fn joint_limits(&self) -> &JointLimits {
+        self.inner.joint_limits()
+    }
+    #[inline]
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.count.fetch_add(1, Ordering::Relaxed);
+        self.inner.is_valid(q)
+    }
+}

@@ -1,0 +1,456 @@
+//! Task configurations, selectable in TOML by `type = "reacher-4obs"`,
+//! `"pusher-2obs"` or `"pusher-4obs"`. Every field has the task's default;
+//! `obstacles` and `target_region` left out mean the task's own layout.
+//!
+//! ```
+//! use waymaker::TaskConfig;
+//! // Link this crate so that its typetag registrations are present.
+//! use waymaker_rapier as _;
+//! let cfg: Box<dyn TaskConfig> =
+//!     waymaker::config::from_toml_str("type = \"pusher-4obs\"\nhorizon = 200", "task.toml").unwrap();
+//! let sim = cfg.build().unwrap();
+//! assert_eq!(sim.name(), "pusher-4obs");
+//! assert_eq!(sim.observation_dim(), 20);
+//! ```
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use waymaker::{Error, Result, Simulator, TaskConfig};
+
+use crate::geometry::{ArmGeometry, Obstacle, Region};
+use crate::task::{Objective, PlanarTask, PushReward, TaskSpec};
+use crate::world::PhysicsSettings;
+
+/// The two boxes that form the corridor in front of the arm (2-obstacle
+/// layout): the arm must reach through it or around them.
+pub fn two_obstacle_layout() -> Vec<Obstacle> {
+    vec![
+        Obstacle::axis_aligned([0.13, 0.11], [0.03, 0.03]),
+        Obstacle::axis_aligned([0.13, -0.11], [0.03, 0.03]),
+    ]
+}
+
+/// The 4-obstacle layout: the corridor boxes and two boxes beside the arm
+/// that block a stretched arm sweeping from its start (pointing back-down)
+/// to the front.
+pub fn four_obstacle_layout() -> Vec<Obstacle> {
+    let mut v = two_obstacle_layout();
+    v.push(Obstacle::axis_aligned([0.02, 0.25], [0.04, 0.04]));
+    v.push(Obstacle::axis_aligned([0.02, -0.25], [0.04, 0.04]));
+    v
+}
+
+/// The target region in front of the arm, behind the corridor.
+pub fn default_target_region() -> Region {
+    Region {
+        min: [0.19, -0.07],
+        max: [0.31, 0.07],
+    }
+}
+
+/// Parameters shared by every task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CommonTaskConfig {
+    /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
+    pub arm_urdf: Option<PathBuf>,
+    /// Static obstacles (default: the task's layout).
+    pub obstacles: Option<Vec<Obstacle>>,
+    /// Region the goal (and object) are sampled in (default: in front of
+    /// the arm, behind the corridor).
+    pub target_region: Option<Region>,
+    /// Nominal initial joint positions (default: pointing back-down,
+    /// `[-2.4, 0, 0, 0]`).
+    pub initial_qpos: Option<Vec<f64>>,
+    /// Uniform noise on each initial joint (rad).
+    pub initial_noise: f64,
+    /// Clearance of the initial arm from obstacles and object (m).
+    pub initial_clearance: f64,
+    /// Episode length in env steps.
+    pub horizon: usize,
+    /// End the episode on success.
+    pub terminate_on_success: bool,
+    /// Velocity limit of planned motions (rad/s).
+    pub max_velocity: f64,
+    /// Acceleration limit of planned motions (rad/s²).
+    pub max_acceleration: f64,
+    /// Clearance demanded by the planner's checker (m; negative tolerates
+    /// penetration).
+    pub planner_safety_margin: f64,
+    /// Physics settings.
+    pub physics: PhysicsSettings,
+}
+
+impl Default for CommonTaskConfig {
+    fn default() -> Self {
+        Self {
+            arm_urdf: None,
+            obstacles: None,
+            target_region: None,
+            initial_qpos: None,
+            initial_noise: 0.1,
+            initial_clearance: 0.005,
+            horizon: 400,
+            terminate_on_success: true,
+            max_velocity: 2.0,
+            max_acceleration: 20.0,
+            planner_safety_margin: -0.002,
+            physics: PhysicsSettings::default(),
+        }
+    }
+}
+
+const CONFIG_FILE: &str = "<task config>";
+
+impl CommonTaskConfig {
+    fn spec(
+        &self,
+        name: &str,
+        default_obstacles: fn() -> Vec<Obstacle>,
+        success_threshold: f64,
+        objective: Objective,
+    ) -> Result<TaskSpec> {
+        let arm = match &self.arm_urdf {
+            Some(p) => ArmGeometry::from_urdf_file(p)?,
+            None => ArmGeometry::planar_arm4(),
+        };
+        let obstacles = self.obstacles.clone().unwrap_or_else(default_obstacles);
+        for (k, o) in obstacles.iter().enumerate() {
+            o.validate(CONFIG_FILE, &format!("obstacles[{k}]"))?;
+        }
+        let target_region = self.target_region.unwrap_or_else(default_target_region);
+        target_region.validate(CONFIG_FILE, "target_region")?;
+        let mut initial_qpos = self
+            .initial_qpos
+            .clone()
+            .unwrap_or_else(|| vec![-2.4, 0.0, 0.0, 0.0]);
+        if self.initial_qpos.is_none() {
+            initial_qpos.resize(arm.dof(), 0.0);
+        }
+        if initial_qpos.len() != arm.dof() || initial_qpos.iter().any(|x| !x.is_finite()) {
+            return Err(Error::config(
+                CONFIG_FILE,
+                "initial_qpos",
+                format!(
+                    "is {initial_qpos:?}; expected {} finite joint positions",
+                    arm.dof()
+                ),
+            ));
+        }
+        let checks = [
+            ("initial_noise", self.initial_noise, true),
+            ("initial_clearance", self.initial_clearance, true),
+            ("max_velocity", self.max_velocity, false),
+            ("max_acceleration", self.max_acceleration, false),
+        ];
+        for (field, v, zero_ok) in checks {
+            if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
+                return Err(Error::config(
+                    CONFIG_FILE,
+                    field,
+                    format!(
+                        "is {v}; expected a finite value {}",
+                        if zero_ok { ">= 0" } else { "> 0" }
+                    ),
+                ));
+            }
+        }
+        if !self.planner_safety_margin.is_finite() {
+            return Err(Error::config(
+                CONFIG_FILE,
+                "planner_safety_margin",
+                "expected a finite number",
+            ));
+        }
+        if self.horizon == 0 {
+            return Err(Error::config(CONFIG_FILE, "horizon", "expected >= 1"));
+        }
+        self.physics.validate(CONFIG_FILE)?;
+        if self.max_velocity >= self.physics.reference_velocity_limit {
+            return Err(Error::config(
+                CONFIG_FILE,
+                "max_velocity",
+                format!(
+                    "is {}; expected below physics.reference_velocity_limit ({}) so that \
+                     planned motions can be tracked",
+                    self.max_velocity, self.physics.reference_velocity_limit
+                ),
+            ));
+        }
+        Ok(TaskSpec {
+            name: name.to_string(),
+            arm,
+            obstacles,
+            target_region,
+            initial_qpos,
+            initial_noise: self.initial_noise,
+            initial_clearance: self.initial_clearance,
+            success_threshold,
+            horizon: self.horizon,
+            terminate_on_success: self.terminate_on_success,
+            max_velocity: self.max_velocity,
+            max_acceleration: self.max_acceleration,
+            planner_safety_margin: self.planner_safety_margin,
+            physics: self.physics.clone(),
+            objective,
+        })
+    }
+}
+
+/// Defines a task config struct: its own fields, then every field of
+/// [`CommonTaskConfig`] inline (so that `deny_unknown_fields` works).
+macro_rules! task_config {
+    ($(#[$meta:meta])* $name:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty = $default:expr,)* }) => {
+        $(#[$meta])*
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct $name {
+            $($(#[$fmeta])* pub $field: $ty,)*
+            /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
+            pub arm_urdf: Option<PathBuf>,
+            /// Static obstacles (default: the task's layout).
+            pub obstacles: Option<Vec<Obstacle>>,
+            /// Region the goal (and object) are sampled in (default: in
+            /// front of the arm, behind the corridor).
+            pub target_region: Option<Region>,
+            /// Nominal initial joint positions (default `[-2.4, 0, 0, 0]`,
+            /// pointing back-down).
+            pub initial_qpos: Option<Vec<f64>>,
+            /// Uniform noise on each initial joint (rad).
+            pub initial_noise: f64,
+            /// Clearance of the initial arm from obstacles and object (m).
+            pub initial_clearance: f64,
+            /// Episode length in env steps.
+            pub horizon: usize,
+            /// End the episode on success.
+            pub terminate_on_success: bool,
+            /// Velocity limit of planned motions (rad/s).
+            pub max_velocity: f64,
+            /// Acceleration limit of planned motions (rad/s²).
+            pub max_acceleration: f64,
+            /// Clearance demanded by the planner's checker (m; negative
+            /// tolerates penetration).
+            pub planner_safety_margin: f64,
+            /// Physics settings.
+            pub physics: PhysicsSettings,
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                let c = CommonTaskConfig::default();
+                Self {
+                    $($field: $default,)*
+                    arm_urdf: c.arm_urdf,
+                    obstacles: c.obstacles,
+                    target_region: c.target_region,
+                    initial_qpos: c.initial_qpos,
+                    initial_noise: c.initial_noise,
+                    initial_clearance: c.initial_clearance,
+                    horizon: c.horizon,
+                    terminate_on_success: c.terminate_on_success,
+                    max_velocity: c.max_velocity,
+                    max_acceleration: c.max_acceleration,
+                    planner_safety_margin: c.planner_safety_margin,
+                    physics: c.physics,
+                }
+            }
+        }
+
+        impl $name {
+            /// The shared parameters.
+            pub fn common(&self) -> CommonTaskConfig {
+                CommonTaskConfig {
+                    arm_urdf: self.arm_urdf.clone(),
+                    obstacles: self.obstacles.clone(),
+                    target_region: self.target_region,
+                    initial_qpos: self.initial_qpos.clone(),
+                    initial_noise: self.initial_noise,
+                    initial_clearance: self.initial_clearance,
+                    horizon: self.horizon,
+                    terminate_on_success: self.terminate_on_success,
+                    max_velocity: self.max_velocity,
+                    max_acceleration: self.max_acceleration,
+                    planner_safety_margin: self.planner_safety_margin,
+                    physics: self.physics.clone(),
+                }
+            }
+        }
+    };
+}
+
+task_config! {
+    /// Configuration of the 4-obstacle Reacher.
+    ReacherConfig {
+        /// Success distance of the end effector to the goal (m; paper: 0.04).
+        success_threshold: f64 = 0.04,
+    }
+}
+
+task_config! {
+    /// Configuration of a Pusher.
+    PusherConfig {
+        /// Success distance of the object to the goal (m; MoPA-RL: 0.05).
+        success_threshold: f64 = 0.05,
+        /// Radius of the object disc (m).
+        object_radius: f64 = 0.02,
+        /// Smallest object-to-goal distance at reset (m; MoPA-RL: 0.1).
+        min_object_goal_distance: f64 = 0.1,
+        /// Reward variant (`paper` or `object_to_goal`).
+        reward: PushReward = PushReward::Paper,
+        /// Weight of the goal-distance term (paper: 0.3).
+        goal_weight: f64 = 0.3,
+        /// Weight of the end-effector-to-object term (paper: 0.9).
+        object_weight: f64 = 0.9,
+        /// Success bonus (paper: 150).
+        success_bonus: f64 = 150.0,
+    }
+}
+
+impl PusherConfig {
+    fn objective(&self) -> Result<Objective> {
+        for (field, v) in [
+            ("success_threshold", self.success_threshold),
+            ("object_radius", self.object_radius),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::config(
+                    CONFIG_FILE,
+                    field,
+                    format!("is {v}; expected a finite value > 0"),
+                ));
+            }
+        }
+        for (field, v) in [
+            ("min_object_goal_distance", self.min_object_goal_distance),
+            ("goal_weight", self.goal_weight),
+            ("object_weight", self.object_weight),
+            ("success_bonus", self.success_bonus),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::config(
+                    CONFIG_FILE,
+                    field,
+                    "expected a finite number",
+                ));
+            }
+        }
+        Ok(Objective::Push {
+            object_radius: self.object_radius,
+            min_object_goal_distance: self.min_object_goal_distance,
+            reward: self.reward,
+            goal_weight: self.goal_weight,
+            object_weight: self.object_weight,
+            success_bonus: self.success_bonus,
+        })
+    }
+}
+
+fn check_threshold(v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(
+            CONFIG_FILE,
+            "success_threshold",
+            format!("is {v}; expected a finite value > 0"),
+        ))
+    }
+}
+
+/// `type = "reacher-4obs"`: reach a goal behind four obstacles.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Reacher4Obs(pub ReacherConfig);
+
+/// `type = "pusher-2obs"`: push the object to the goal among two obstacles.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Pusher2Obs(pub PusherConfig);
+
+/// `type = "pusher-4obs"`: push the object to the goal among four obstacles.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Pusher4Obs(pub PusherConfig);
+
+impl Reacher4Obs {
+    /// The validated task description.
+    pub fn spec(&self) -> Result<TaskSpec> {
+        check_threshold(self.0.success_threshold)?;
+        self.0.common().spec(
+            "reacher-4obs",
+            four_obstacle_layout,
+            self.0.success_threshold,
+            Objective::Reach,
+        )
+    }
+}
+
+impl Pusher2Obs {
+    /// The validated task description.
+    pub fn spec(&self) -> Result<TaskSpec> {
+        let objective = self.0.objective()?;
+        self.0.common().spec(
+            "pusher-2obs",
+            two_obstacle_layout,
+            self.0.success_threshold,
+            objective,
+        )
+    }
+}
+
+impl Pusher4Obs {
+    /// The validated task description.
+    pub fn spec(&self) -> Result<TaskSpec> {
+        let objective = self.0.objective()?;
+        self.0.common().spec(
+            "pusher-4obs",
+            four_obstacle_layout,
+            self.0.success_threshold,
+            objective,
+        )
+    }
+}
+
+#[typetag::serde(name = "reacher-4obs")]
+impl TaskConfig for Reacher4Obs {
+    fn build(&self) -> Result<Box<dyn Simulator>> {
+        Ok(Box::new(PlanarTask::new(self.spec()?)?))
+    }
+}
+
+#[typetag::serde(name = "pusher-2obs")]
+impl TaskConfig for Pusher2Obs {
+    fn build(&self) -> Result<Box<dyn Simulator>> {
+        Ok(Box::new(PlanarTask::new(self.spec()?)?))
+    }
+}
+
+#[typetag::serde(name = "pusher-4obs")]
+impl TaskConfig for Pusher4Obs {
+    fn build(&self) -> Result<Box<dyn Simulator>> {
+        Ok(Box::new(PlanarTask::new(self.spec()?)?))
+    }
+}
+
+/// The names of the tasks this crate provides.
+pub const TASK_NAMES: [&str; 3] = ["reacher-4obs", "pusher-2obs", "pusher-4obs"];
+
+/// The task description of a named task with default parameters.
+pub fn default_spec(name: &str) -> Result<TaskSpec> {
+    match name {
+        "reacher-4obs" => Reacher4Obs::default().spec(),
+        "pusher-2obs" => Pusher2Obs::default().spec(),
+        "pusher-4obs" => Pusher4Obs::default().spec(),
+        other => Err(Error::config(
+            "<command line>",
+            "--task",
+            format!("unknown task {other:?}; expected one of {TASK_NAMES:?}"),
+        )),
+    }
+}
+
+/// The named task with default parameters.
+pub fn make_task(name: &str) -> Result<PlanarTask> {
+    PlanarTask::new(default_spec(name)?)
+}

@@ -1,0 +1,444 @@
+//! The paper's planar tasks (section IV) as [`Simulator`]s: the 4-obstacle
+//! Reacher and the 2- and 4-obstacle Pusher.
+//!
+//! # Observation
+//! - Reacher (16): `cos q` (4), `sin q` (4), `qdot` (4), goal xy, end-effector xy.
+//! - Pusher (20): the same, then object xy and object velocity xy (the
+//!   content of MoPA-RL's 20-D observation).
+//!
+//! # Rewards and success
+//! - Reacher: `R = -1[||p_eef - p_goal|| >= success_threshold]` (0.04);
+//!   success (terminal) when the end effector is within the threshold.
+//! - Pusher: `R = -goal_weight ||p_eef - p_goal|| - object_weight ||p_eef - p_obj|| +
+//!   success_bonus 1[success]` with the paper's 0.3, 0.9 and 150;
+//!   [`PushReward::ObjectToGoal`] uses `||p_obj - p_goal||` in the first term
+//!   instead. Success (terminal) when the object centre is within
+//!   `success_threshold` = 0.05 of the goal, MoPA-RL's value for its 2-D
+//!   pusher.
+//!
+//!
+//! An episode is truncated after `horizon` (400) steps; every call of
+//! [`Simulator::step`] is one env step, so each executed planner sample
+//! counts.
+
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use waymaker::{
+    Error, JointLimits, MotionLimits, Result, SeededRng, Simulator, StateValidityChecker, StepInfo,
+    StepOutcome,
+};
+use waymaker_robot::checker::PlanarArmChecker;
+use waymaker_robot::scene::PlanningScene;
+
+use crate::geometry::{dist, point_segment_distance, ArmGeometry, Obstacle, Region, MAX_JOINTS};
+use crate::world::{ArmWorld, ObjectSpec, PhysicsSettings};
+
+/// Which reward the pusher uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PushReward {
+    /// The paper's `-0.3 ||p_eef - p_goal|| - 0.9 ||p_eef - p_obj|| + 150 1[success]`.
+    #[default]
+    Paper,
+    /// `-0.3 ||p_obj - p_goal|| - 0.9 ||p_eef - p_obj|| + 150 1[success]`.
+    ObjectToGoal,
+}
+
+/// What a task is about.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Objective {
+    /// Reach the goal with the end effector.
+    Reach,
+    /// Push the object into the goal.
+    Push {
+        /// Object (disc) radius (m).
+        object_radius: f64,
+        /// Smallest object-to-goal distance at reset (m).
+        min_object_goal_distance: f64,
+        /// Reward variant.
+        reward: PushReward,
+        /// Weight of the goal-distance term (0.3).
+        goal_weight: f64,
+        /// Weight of the end-effector-to-object term (0.9).
+        object_weight: f64,
+        /// Bonus on success (150).
+        success_bonus: f64,
+    },
+}
+
+/// Everything a planar task is made of, already validated.
+#[derive(Clone, Debug)]
+pub struct TaskSpec {
+    /// Task name (`"pusher-4obs"`).
+    pub name: String,
+    /// The arm.
+    pub arm: ArmGeometry,
+    /// Static obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Region the goal (and the object) are sampled in.
+    pub target_region: Region,
+    /// Nominal initial joint positions.
+    pub initial_qpos: Vec<f64>,
+    /// Uniform noise added to each initial joint position (rad).
+    pub initial_noise: f64,
+    /// Clearance the initial arm keeps from obstacles and object (m).
+    pub initial_clearance: f64,
+    /// Success distance (m).
+    pub success_threshold: f64,
+    /// Episode length in env steps.
+    pub horizon: usize,
+    /// End the episode on success.
+    pub terminate_on_success: bool,
+    /// Velocity limit of planned motions (rad/s).
+    pub max_velocity: f64,
+    /// Acceleration limit of planned motions (rad/s²).
+    pub max_acceleration: f64,
+    /// Clearance the planner's checker demands (negative tolerates that
+    /// much penetration, as MoPA-RL's −0.0015).
+    pub planner_safety_margin: f64,
+    /// Physics.
+    pub physics: PhysicsSettings,
+    /// Reach or push.
+    pub objective: Objective,
+}
+
+impl TaskSpec {
+    /// The static planning scene (the object is manipulable and left out).
+    pub fn planning_scene(&self) -> PlanningScene {
+        PlanningScene {
+            name: self.name.clone(),
+            arm: self.arm.to_planar_arm(),
+            obstacles: self.obstacles.iter().map(Obstacle::to_rect).collect(),
+            motion_resolution: 0.01,
+            time_limit_s: 1.0,
+            queries: Vec::new(),
+        }
+    }
+
+    fn checker(&self, margin: f64) -> Result<PlanarArmChecker> {
+        PlanarArmChecker::builder_for_arm(&self.arm.to_planar_arm())
+            .obstacles(self.obstacles.iter().map(Obstacle::to_rect))
+            .safety_margin(margin)
+            .build()
+    }
+}
+
+/// A planar task simulated in rapier2d.
+pub struct PlanarTask {
+    spec: TaskSpec,
+    world: ArmWorld,
+    planner_checker: Arc<PlanarArmChecker>,
+    initial_checker: PlanarArmChecker,
+    limits: JointLimits,
+    goal: [f64; 2],
+    t: usize,
+    done: bool,
+    q: [f64; MAX_JOINTS],
+    qd: [f64; MAX_JOINTS],
+}
+
+const MAX_RESET_TRIES: usize = 100_000;
+
+impl PlanarTask {
+    /// Builds the task and checks that a valid initial state can be drawn.
+    pub fn new(spec: TaskSpec) -> Result<Self> {
+        spec.arm.validate(&spec.name)?;
+        let planner_checker = Arc::new(spec.checker(spec.planner_safety_margin)?);
+        let initial_checker = spec.checker(spec.initial_clearance)?;
+        let limits = spec.arm.joint_limits.clone();
+        let object = match spec.objective {
+            Objective::Push { object_radius, .. } => Some((
+                ObjectSpec {
+                    radius: object_radius,
+                },
+                spec.target_region.lerp(0.5, 0.5),
+            )),
+            Objective::Reach => None,
+        };
+        let world = ArmWorld::new(
+            &spec.arm,
+            &spec.obstacles,
+            object,
+            &spec.physics,
+            &spec.initial_qpos,
+        )?;
+        let mut task = Self {
+            spec,
+            world,
+            planner_checker,
+            initial_checker,
+            limits,
+            goal: [0.0; 2],
+            t: 0,
+            done: false,
+            q: [0.0; MAX_JOINTS],
+            qd: [0.0; MAX_JOINTS],
+        };
+        task.try_reset(0)?;
+        Ok(task)
+    }
+
+    /// The task's description.
+    pub fn spec(&self) -> &TaskSpec {
+        &self.spec
+    }
+
+    /// The rapier world.
+    pub fn world(&self) -> &ArmWorld {
+        &self.world
+    }
+
+    /// The goal position of this episode.
+    pub fn goal(&self) -> [f64; 2] {
+        self.goal
+    }
+
+    /// The object position, for pushers.
+    pub fn object_position(&self) -> Option<[f64; 2]> {
+        self.world.object_position()
+    }
+
+    /// Env steps taken in this episode.
+    pub fn elapsed_steps(&self) -> usize {
+        self.t
+    }
+
+    /// Writes the joint positions into `out` (no allocation).
+    pub fn joint_positions_into(&self, out: &mut [f64]) {
+        out.copy_from_slice(&self.q[..self.spec.arm.dof()]);
+    }
+
+    /// End-effector position.
+    pub fn end_effector_xy(&self) -> [f64; 2] {
+        self.spec.arm.end_effector(&self.q[..self.spec.arm.dof()])
+    }
+
+    fn refresh_state(&mut self) {
+        let n = self.spec.arm.dof();
+        self.world.joint_positions_into(&mut self.q[..n]);
+        self.world.joint_velocities_into(&mut self.qd[..n]);
+    }
+
+    /// As [`Simulator::reset`], with an error when no valid initial state is
+    /// found.
+    pub fn try_reset(&mut self, seed: u64) -> Result<Vec<f64>> {
+        let mut rng = SeededRng::seed_from_u64(seed);
+        let spec = &self.spec;
+        let n = spec.arm.dof();
+        let region = spec.target_region;
+        let sample_point = |rng: &mut SeededRng, clearance: f64| -> Option<[f64; 2]> {
+            for _ in 0..1000 {
+                let p = region.lerp(rng.random::<f64>(), rng.random::<f64>());
+                if spec
+                    .obstacles
+                    .iter()
+                    .all(|o| o.signed_distance(p) > clearance)
+                {
+                    return Some(p);
+                }
+            }
+            None
+        };
+        let mut q = vec![0.0; n];
+        for _ in 0..MAX_RESET_TRIES {
+            for (i, qi) in q.iter_mut().enumerate() {
+                let noise = rng.random_range(-1.0..=1.0) * spec.initial_noise;
+                let (lo, hi) = spec.arm.joint_limits.bounds()[i];
+                *qi = (spec.initial_qpos[i] + noise).clamp(lo, hi);
+            }
+            if !self.initial_checker.is_valid(&q) {
+                continue;
+            }
+            let ee = spec.arm.end_effector(&q);
+            let (goal, object) = match spec.objective {
+                Objective::Reach => {
+                    let Some(goal) = sample_point(&mut rng, 0.0) else {
+                        continue;
+                    };
+                    if dist(ee, goal) < spec.success_threshold {
+                        continue;
+                    }
+                    (goal, None)
+                }
+                Objective::Push {
+                    object_radius,
+                    min_object_goal_distance,
+                    ..
+                } => {
+                    let (Some(goal), Some(object)) = (
+                        sample_point(&mut rng, 0.0),
+                        sample_point(&mut rng, object_radius + spec.initial_clearance),
+                    ) else {
+                        continue;
+                    };
+                    if dist(goal, object) < min_object_goal_distance {
+                        continue;
+                    }
+                    let points = spec.arm.joint_points(&q);
+                    let clear = points.windows(2).all(|w| {
+                        point_segment_distance(object, w[0], w[1])
+                            > object_radius + spec.arm.link_radius + spec.initial_clearance
+                    });
+                    if !clear {
+                        continue;
+                    }
+                    (
+                        goal,
+                        Some((
+                            ObjectSpec {
+                                radius: object_radius,
+                            },
+                            object,
+                        )),
+                    )
+                }
+            };
+            self.world = ArmWorld::new(&spec.arm, &spec.obstacles, object, &spec.physics, &q)?;
+            self.goal = goal;
+            self.t = 0;
+            self.done = false;
+            self.refresh_state();
+            return Ok(self.observation());
+        }
+        Err(Error::Simulation(format!(
+            "{}: no valid initial state in {MAX_RESET_TRIES} tries; check initial_qpos, \
+             initial_noise, obstacles and target_region",
+            spec.name
+        )))
+    }
+
+    fn reward_and_success(&self) -> (f64, bool) {
+        let ee = self.end_effector_xy();
+        match self.spec.objective {
+            Objective::Reach => {
+                let d = dist(ee, self.goal);
+                let success = d < self.spec.success_threshold;
+                (if success { 0.0 } else { -1.0 }, success)
+            }
+            Objective::Push {
+                reward,
+                goal_weight,
+                object_weight,
+                success_bonus,
+                ..
+            } => {
+                let obj = self
+                    .world
+                    .object_position()
+                    .expect("a pusher has an object");
+                let success = dist(obj, self.goal) < self.spec.success_threshold;
+                let goal_term = match reward {
+                    PushReward::Paper => dist(ee, self.goal),
+                    PushReward::ObjectToGoal => dist(obj, self.goal),
+                };
+                let r = -goal_weight * goal_term - object_weight * dist(ee, obj)
+                    + if success { success_bonus } else { 0.0 };
+                (r, success)
+            }
+        }
+    }
+}
+
+impl Simulator for PlanarTask {
+    fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
+    }
+
+    fn observation_dim(&self) -> usize {
+        let n = self.spec.arm.dof();
+        match self.spec.objective {
+            Objective::Reach => 3 * n + 4,
+            Objective::Push { .. } => 3 * n + 8,
+        }
+    }
+
+    fn joint_limits(&self) -> &JointLimits {
+        &self.limits
+    }
+
+    fn control_period(&self) -> f64 {
+        self.spec.physics.control_period_s
+    }
+
+    fn motion_limits(&self) -> MotionLimits {
+        MotionLimits::uniform(
+            self.spec.arm.dof(),
+            self.spec.max_velocity,
+            self.spec.max_acceleration,
+        )
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f64> {
+        match self.try_reset(seed) {
+            Ok(obs) => obs,
+            // `new` drew seed 0 successfully, so the sampler is feasible;
+            // another seed failing 100k tries means a broken config.
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    fn observation(&self) -> Vec<f64> {
+        let n = self.spec.arm.dof();
+        let mut obs = Vec::with_capacity(self.observation_dim());
+        obs.extend(self.q[..n].iter().map(|x| x.cos()));
+        obs.extend(self.q[..n].iter().map(|x| x.sin()));
+        obs.extend_from_slice(&self.qd[..n]);
+        obs.extend_from_slice(&self.goal);
+        obs.extend_from_slice(&self.end_effector_xy());
+        if let (Some(p), Some(v)) = (self.world.object_position(), self.world.object_velocity()) {
+            obs.extend_from_slice(&p);
+            obs.extend_from_slice(&v);
+        }
+        obs
+    }
+
+    fn joint_positions(&self) -> Vec<f64> {
+        self.q[..self.spec.arm.dof()].to_vec()
+    }
+
+    fn step(&mut self, target: &[f64]) -> Result<StepOutcome> {
+        let n = self.spec.arm.dof();
+        Error::check_dim("PlanarTask::step target", n, target.len())?;
+        if target.iter().any(|x| !x.is_finite()) {
+            return Err(Error::InvalidInput(format!(
+                "joint target {target:?} has a non-finite component"
+            )));
+        }
+        if self.done {
+            return Err(Error::Simulation(format!(
+                "{}: the episode is over (terminated or truncated); call reset",
+                self.spec.name
+            )));
+        }
+        self.world.control_step(target);
+        self.refresh_state();
+        self.t += 1;
+        let (reward, success) = self.reward_and_success();
+        let terminated = success && self.spec.terminate_on_success;
+        let truncated = !terminated && self.t >= self.spec.horizon;
+        self.done = terminated || truncated;
+        Ok(StepOutcome {
+            reward,
+            terminated,
+            truncated,
+            info: StepInfo {
+                success,
+                end_effector: Some(self.end_effector_xy().to_vec()),
+            },
+        })
+    }
+
+    fn static_validity_checker(&self) -> Arc<dyn StateValidityChecker> {
+        self.planner_checker.clone()
+    }
+
+    fn end_effector(&self) -> Option<Vec<f64>> {
+        Some(self.end_effector_xy().to_vec())
+    }
+}
