@@ -291,3 +291,112 @@ fn every_preset_parses_and_builds() {
         6
     );
 }
+
+#[test]
+fn compare_trains_every_config_and_seed_and_plots_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = write_config(
+        dir.path(),
+        "a.toml",
+        &POINT.replace("name = \"point\"", "name = \"a\""),
+    );
+    let b = write_config(
+        dir.path(),
+        "b.toml",
+        &POINT.replace("name = \"point\"", "name = \"b\"").replace(
+            "type = \"norm_threshold\"\neta = 0.1",
+            "type = \"never_plan\"",
+        ),
+    );
+    let out = waymaker(
+        &[
+            "compare",
+            &a,
+            &b,
+            "--seeds",
+            "2",
+            "--out",
+            "cmp",
+            "--total-env-steps",
+            "600",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cmp = dir.path().join("cmp");
+    for run in ["a/0", "a/1", "b/0", "b/1"] {
+        assert!(
+            cmp.join(run).join("checkpoint/state.json").exists(),
+            "{run}"
+        );
+    }
+    for f in ["compare.png", "compare.svg", "compare.md"] {
+        assert!(cmp.join(f).exists(), "{f}");
+    }
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("| a |") && table.contains("| b |"),
+        "{table}"
+    );
+    assert!(table.contains("(n=2)"), "{table}");
+}
+
+#[test]
+fn explore_and_render_draw_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_config(dir.path(), "point.toml", POINT);
+    assert!(
+        waymaker(&["train", &cfg, "--quiet", "--out", "p"], dir.path())
+            .status
+            .success()
+    );
+    let out = waymaker(
+        &["explore", "p", "p", "--steps", "1000", "--out", "ex"],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join("ex.png").exists() && dir.path().join("ex.svg").exists());
+    // The point robot has no renderer: a clear error, exit code 2.
+    let out = waymaker(&["render", "p"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    // A rapier task renders a filmstrip.
+    let out = waymaker(
+        &[
+            "train",
+            "reacher-4obs-sac",
+            "--quiet",
+            "--out",
+            "r",
+            "--total-env-steps",
+            "400",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = waymaker(&["render", "r", "--frames", "4"], dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "filmstrip.png",
+        "filmstrip.svg",
+        "episode.png",
+        "episode.svg",
+    ] {
+        assert!(dir.path().join("r").join(f).exists(), "{f}");
+    }
+}
