@@ -5,9 +5,8 @@
 /// by a linear scan (Euclidean distance).
 ///
 /// A scan over contiguous `f64` needs no pointer chasing and no allocation;
-/// it beats tree structures at the sizes that RRT-Connect builds on the
-/// bench scenes (up to a few thousand states) and stays within a few
-/// microseconds at PRM sizes.
+/// it is as fast as a tree up to about [`KD_MIN_STATES`] states in 4–7
+/// dimensions. [`KdIndex`] indexes larger sets.
 ///
 /// ```
 /// use waymaker_planners::nn::FlatStates;
@@ -133,6 +132,11 @@ pub fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     acc
 }
 
+/// Below this many states [`KdIndex`] scans them all: in 4–7 dimensions a
+/// contiguous scan is as fast as the tree up to about this size
+/// (`examples/nn_bench.rs`).
+pub const KD_MIN_STATES: usize = 1500;
+
 /// Points per k-d tree leaf.
 const LEAF_SIZE: usize = 12;
 
@@ -151,7 +155,8 @@ struct KdNode {
 
 /// An exact nearest-neighbour index over a growing [`FlatStates`]: a k-d
 /// tree (median splits on the widest dimension) over the states present at
-/// the last rebuild, plus a linear scan over the states added since. The
+/// the last rebuild, plus a linear scan over the states added since (all of
+/// them below [`KD_MIN_STATES`]). The
 /// tree is rebuilt when that tail grows past `128 + n / 32` states, so a
 /// query scans a bounded tail and the rebuilds cost O(log n) amortized per
 /// insertion. Results are identical to [`FlatStates::k_nearest`] (ties by
@@ -202,7 +207,7 @@ impl KdIndex {
         if n < self.built {
             self.invalidate();
         }
-        if n - self.built >= 128 + self.built / 32 {
+        if n >= KD_MIN_STATES && n - self.built >= 128 + self.built / 32 {
             self.rebuild(states);
         }
     }
@@ -352,10 +357,25 @@ impl KdIndex {
             }
             self.stack = stack;
         }
-        for i in self.built.min(limit)..limit {
-            if keep(i as u32) {
-                offer(out, i as u32);
+        // The tail's indices are above every indexed one, so an equal
+        // distance never displaces a result (ties: lower index first).
+        let dof = states.dof();
+        let first = self.built.min(limit);
+        let tail = &states.as_flat()[first * dof..limit * dof];
+        for (j, p) in tail.chunks_exact(dof).enumerate() {
+            let d = squared_distance(p, q);
+            if out.len() == k && d >= out[k - 1].0 {
+                continue;
             }
+            let i = (first + j) as u32;
+            if !keep(i) {
+                continue;
+            }
+            if out.len() == k {
+                out.pop();
+            }
+            let pos = out.partition_point(|&(e, _)| e <= d);
+            out.insert(pos, (d, i));
         }
     }
 }

@@ -7,12 +7,20 @@
 //! neighbours by valid straight segments (lazy: unchecked). As in the 1996
 //! paper, neighbours already in the new milestone's connected component are
 //! skipped, except for `max_redundant_edges` of them, which close cycles so
-//! that roadmap paths are not needlessly long. Query phase: attach start and
-//! goal to their nearest milestones, A* over the roadmap, and (lazy) check
-//! the path's unknown edges, dropping blocked ones and searching again. When
-//! start and goal are not connected, the roadmap grows in batches until
-//! they are or the budget runs out. Start and goal are detached afterwards,
-//! so the roadmap holds only its own milestones.
+//! that roadmap paths are not needlessly long. Neighbours come from a k-d
+//! index ([`crate::nn::KdIndex`]).
+//!
+//! Query phase: attach start and goal to their nearest milestones in order
+//! of distance (one edge per component; the goal stops at the first
+//! component the start reaches), A* over the roadmap, and (lazy) check the
+//! path's unknown edges, dropping blocked ones and searching again. When a
+//! regular roadmap does not connect start and goal, they stay in the
+//! roadmap as milestones (as in OMPL's PRM) and the roadmap is expanded
+//! between their two components by RRT-Connect until they meet or the
+//! budget runs out; the milestones on the bridge persist. The lazy variant
+//! does the same when every candidate path was blocked. Otherwise
+//! start and goal are detached afterwards, so the roadmap holds only its
+//! own milestones.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -95,8 +103,6 @@ pub struct LazyPrmConfig {
     pub k_neighbors: usize,
     /// Milestones the roadmap is grown to before the first query.
     pub roadmap_milestones: usize,
-    /// Milestones added per growth step when no path is left.
-    pub growth_batch: usize,
     /// Edges are pre-filtered when added by a check at `coarse_factor` ×
     /// the resolution (bisection order, so a blocked edge usually fails in a
     /// few checks); the full-resolution check still happens only along
@@ -112,7 +118,6 @@ impl Default for LazyPrmConfig {
         Self {
             k_neighbors: 10,
             roadmap_milestones: 4000,
-            growth_batch: 200,
             coarse_factor: 8.0,
             motion_checking: MotionChecking::Bisection,
         }
@@ -172,7 +177,6 @@ pub struct Prm {
     k_neighbors: usize,
     max_redundant_edges: usize,
     roadmap_milestones: usize,
-    growth_batch: usize,
     coarse_factor: f64,
     expansion_range: Option<f64>,
     keep_expansion_trees: bool,
@@ -249,7 +253,6 @@ impl Prm {
             config.k_neighbors,
             config.max_redundant_edges,
             config.roadmap_milestones,
-            0,
             0.0,
             config.motion_checking,
         );
@@ -262,7 +265,6 @@ impl Prm {
     /// A lazy PRM (edges checked only along candidate paths; results kept).
     pub fn lazy(config: LazyPrmConfig) -> Result<Self> {
         Self::check_positive("<lazy_prm>", "k_neighbors", config.k_neighbors)?;
-        Self::check_positive("<lazy_prm>", "growth_batch", config.growth_batch)?;
         let cf = config.coarse_factor;
         if !(cf.is_finite() && cf >= 0.0) {
             return Err(Error::config(
@@ -271,16 +273,18 @@ impl Prm {
                 format!("must be a finite factor >= 0, got {cf}"),
             ));
         }
-        Ok(Self::with(
+        let mut prm = Self::with(
             "lazy_prm",
             true,
             config.k_neighbors,
             usize::MAX,
             config.roadmap_milestones,
-            config.growth_batch,
             config.coarse_factor,
             config.motion_checking,
-        ))
+        );
+        // The expansion checks its edges at the same coarse factor.
+        prm.expansion_coarse_factor = config.coarse_factor;
+        Ok(prm)
     }
 
     fn check_positive(file: &str, field: &str, v: usize) -> Result<()> {
@@ -291,14 +295,12 @@ impl Prm {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn with(
         name: &'static str,
         lazy: bool,
         k_neighbors: usize,
         max_redundant_edges: usize,
         roadmap_milestones: usize,
-        growth_batch: usize,
         coarse_factor: f64,
         motion_checking: MotionChecking,
     ) -> Self {
@@ -308,7 +310,6 @@ impl Prm {
             k_neighbors,
             max_redundant_edges,
             roadmap_milestones,
-            growth_batch,
             coarse_factor,
             expansion_range: None,
             keep_expansion_trees: false,
@@ -567,6 +568,21 @@ impl Prm {
         }
         self.attached_components = start_components;
         let found = self.search(validator, s, g, clock);
+        if found.is_none() && self.lazy && !clock.out_of_time() {
+            // Every candidate was blocked: keep start and goal for the
+            // expansion, joined to what their unblocked edges reach.
+            self.components.push();
+            self.components.push();
+            for v in [s, g] {
+                for k in 0..self.graph.adjacency[v as usize].len() {
+                    let edge = self.graph.edges[self.graph.adjacency[v as usize][k] as usize];
+                    if edge.status != EdgeStatus::Invalid {
+                        self.components.union(v, edge.other(v));
+                    }
+                }
+            }
+            return Answer::Disconnected(s, g);
+        }
         self.detach(n, n_edges);
         match found {
             Some(path) => Answer::Path(path),
@@ -727,6 +743,38 @@ impl Prm {
         grown
     }
 
+    /// Labels the milestones reachable from `s` over edges not known to be
+    /// blocked [`SIDE_START`], those reachable from `g` [`SIDE_GOAL`], the
+    /// rest 0. Returns whether `g` is reachable from `s`.
+    fn label_sides(&mut self, s: u32, g: u32) -> bool {
+        self.side.clear();
+        self.side.resize(self.states.len(), 0);
+        self.side_members.iter_mut().for_each(Vec::clear);
+        let mut stack = Vec::new();
+        for (root, label) in [(s, SIDE_START), (g, SIDE_GOAL)] {
+            if self.side[root as usize] != 0 {
+                return true;
+            }
+            self.side[root as usize] = label;
+            stack.push(root);
+            while let Some(u) = stack.pop() {
+                self.side_members[(label - 1) as usize].push(u);
+                for &e in &self.graph.adjacency[u as usize] {
+                    let edge = self.graph.edges[e as usize];
+                    if edge.status == EdgeStatus::Invalid {
+                        continue;
+                    }
+                    let v = edge.other(u);
+                    if self.side[v as usize] == 0 {
+                        self.side[v as usize] = label;
+                        stack.push(v);
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Expands the roadmap between the start `s` and the goal `g` until
     /// their components meet or the budget runs out: RRT-Connect (Kuffner &
     /// LaValle 2000) whose two trees are the start's and the goal's
@@ -746,22 +794,8 @@ impl Prm {
         let range = self.expansion_range.unwrap_or_else(|| {
             crate::rrt_connect::DEFAULT_RANGE_FRACTION * checker.joint_limits().maximum_extent()
         });
-        let (cs, cg) = (self.components.find(s), self.components.find(g));
-        self.side.clear();
-        self.side_members.iter_mut().for_each(Vec::clear);
-        for i in 0..self.states.len() as u32 {
-            let c = self.components.find(i);
-            let side = if c == cs {
-                SIDE_START
-            } else if c == cg {
-                SIDE_GOAL
-            } else {
-                0
-            };
-            self.side.push(side);
-            if side != 0 {
-                self.side_members[(side - 1) as usize].push(i);
-            }
+        if self.label_sides(s, g) {
+            return true;
         }
         let bounds = checker.joint_limits().bounds();
         let mut sample = std::mem::take(&mut self.sample);
@@ -936,45 +970,36 @@ impl Planner for Prm {
             samples += 1;
             self.try_add_milestone(validator, rng);
         }
-        loop {
-            let found = match self.query(validator, problem.start, problem.goal, &clock) {
-                Answer::Path(states) => Some(states),
-                Answer::Disconnected(s, g) => {
-                    let (first_new, first_new_edge) = (self.states.len(), self.graph.edges.len());
-                    let mut path = None;
-                    while self.expand_between(validator, s, g, &clock, rng, &mut samples) {
-                        path = self.search(validator, s, g, &clock);
-                        if path.is_some() || clock.out_of_time() {
-                            break;
-                        }
-                        // An unknown edge of the bridge was blocked: the
-                        // components were optimistic.
-                        self.rebuild_components();
+        let found = match self.query(validator, problem.start, problem.goal, &clock) {
+            Answer::Path(states) => Some(states),
+            Answer::Disconnected(s, g) => {
+                let (first_new, first_new_edge) = (self.states.len(), self.graph.edges.len());
+                let mut path = None;
+                while self.expand_between(validator, s, g, &clock, rng, &mut samples) {
+                    path = self.search(validator, s, g, &clock);
+                    if path.is_some() || clock.out_of_time() {
+                        break;
                     }
-                    if !self.keep_expansion_trees {
-                        self.prune_expansion(first_new, first_new_edge, path.is_some());
-                    }
-                    path
+                    // An unknown edge of the bridge was blocked: the
+                    // components were optimistic.
+                    self.rebuild_components();
                 }
-                Answer::NoPath => None,
-            };
-            if let Some(mut states) = found {
-                // Bit-exact ends.
-                states[0].copy_from_slice(problem.start);
-                if let Some(last) = states.last_mut() {
-                    last.copy_from_slice(problem.goal);
+                if !self.keep_expansion_trees {
+                    self.prune_expansion(first_new, first_new_edge, path.is_some());
                 }
-                return PlannerOutcome::solved(JointPath::new(states), stats(samples));
+                path
             }
-            if clock.exhausted(samples) || !self.lazy {
-                return PlannerOutcome::failure(PlannerStatus::Timeout, stats(samples));
+            Answer::NoPath => None,
+        };
+        if let Some(mut states) = found {
+            // Bit-exact ends.
+            states[0].copy_from_slice(problem.start);
+            if let Some(last) = states.last_mut() {
+                last.copy_from_slice(problem.goal);
             }
-            let target = self.states.len() + self.growth_batch;
-            while self.states.len() < target && !clock.exhausted(samples) {
-                samples += 1;
-                self.try_add_milestone(validator, rng);
-            }
+            return PlannerOutcome::solved(JointPath::new(states), stats(samples));
         }
+        PlannerOutcome::failure(PlannerStatus::Timeout, stats(samples))
     }
 
     fn clear(&mut self) {

@@ -135,6 +135,9 @@ impl Tree {
 
     /// Index and squared distance of the state nearest to `q`.
     fn nearest(&mut self, q: &[f64]) -> Option<(u32, f64)> {
+        if self.states.len() < crate::nn::KD_MIN_STATES {
+            return self.states.nearest(q);
+        }
         self.index.sync(&self.states);
         self.index.k_nearest(
             &self.states,

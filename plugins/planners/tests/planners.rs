@@ -291,6 +291,56 @@ fn prm_roadmap_is_reused_across_queries() {
     }
 }
 
+/// A query that the roadmap does not connect (here: an empty roadmap) is
+/// solved by expanding the roadmap between start and goal; the bridge
+/// persists, so the same query is then answered from the roadmap alone.
+#[test]
+fn prm_expansion_bridges_components_and_persists() {
+    let scene = random_scene(11, 6, 6, 2);
+    let validator = scene.motion_validator();
+    let mut prm = Prm::new(PrmConfig {
+        roadmap_milestones: 0,
+        ..PrmConfig::default()
+    })
+    .unwrap();
+    let mut rng = SeededRng::seed_from_u64(5);
+    for q in &scene.queries {
+        let problem = PlanningProblem {
+            start: &q.start,
+            goal: &q.goal,
+            validator: &validator,
+        };
+        let budget = PlanningBudget {
+            time_limit_s: 5.0,
+            max_iterations: None,
+        };
+        let first = prm.plan(&problem, &budget, &mut rng);
+        assert!(first.status.is_success(), "{:?}", first.status);
+        assert!(
+            first.stats.iterations > 0,
+            "an empty roadmap needs expansion"
+        );
+        assert!(is_solution(
+            first.path.as_ref().unwrap(),
+            &q.start,
+            &q.goal,
+            &validator
+        ));
+        let milestones = prm.milestones();
+        assert!(milestones >= 2, "start and goal stay as milestones");
+        let again = prm.plan(&problem, &budget, &mut rng);
+        assert!(again.status.is_success());
+        assert_eq!(again.stats.iterations, 0, "the bridge was not kept");
+        assert_eq!(prm.milestones(), milestones);
+        assert!(is_solution(
+            again.path.as_ref().unwrap(),
+            &q.start,
+            &q.goal,
+            &validator
+        ));
+    }
+}
+
 #[test]
 fn interpolate_first_uses_the_straight_line_when_free() {
     let world = Arc::new(BoxWorld::default());
