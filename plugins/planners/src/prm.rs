@@ -403,6 +403,19 @@ impl Prm {
     }
 
     /// Draws one uniform sample and adds it as a milestone when valid.
+    /// Lazy PRM's pre-filter of a new edge `v -> u`: passes when the edge
+    /// is valid at `coarse_factor` times the resolution (always when the
+    /// factor is at most 1); the full check waits for a candidate path.
+    fn lazy_edge_plausible(&mut self, validator: &dyn MotionValidator, v: u32, u: u32) -> bool {
+        self.coarse_factor <= 1.0
+            || self.segment.interior_at(
+                validator,
+                self.states.get(v),
+                self.states.get(u),
+                self.coarse_factor * validator.resolution(),
+            )
+    }
+
     fn try_add_milestone(&mut self, validator: &dyn MotionValidator, rng: &mut SeededRng) -> bool {
         let checker = validator.state_checker();
         let bounds = checker.joint_limits().bounds();
@@ -427,16 +440,10 @@ impl Prm {
         self.graph.add_vertex();
         self.components.push();
         let mut redundant = 0;
-        for &(_, u) in &self.neighbors {
+        for i in 0..self.neighbors.len() {
+            let u = self.neighbors[i].1;
             if self.lazy {
-                let keep = self.coarse_factor <= 1.0
-                    || self.segment.interior_at(
-                        validator,
-                        self.states.get(v),
-                        self.states.get(u),
-                        self.coarse_factor * validator.resolution(),
-                    );
-                if keep {
+                if self.lazy_edge_plausible(validator, v, u) {
                     self.graph.add_edge(v, u, EdgeStatus::Unknown);
                     self.components.union(v, u);
                 }
@@ -489,14 +496,7 @@ impl Prm {
         for i in 0..self.neighbors.len() {
             let u = self.neighbors[i].1;
             if self.lazy {
-                let keep = self.coarse_factor <= 1.0
-                    || self.segment.interior_at(
-                        validator,
-                        self.states.get(v),
-                        self.states.get(u),
-                        self.coarse_factor * validator.resolution(),
-                    );
-                if keep {
+                if self.lazy_edge_plausible(validator, v, u) {
                     self.graph.add_edge(v, u, EdgeStatus::Unknown);
                 }
                 continue;
