@@ -27,6 +27,13 @@ fi
 
 torch_dir=$("$venv/bin/python" -c 'import os, torch; print(os.path.dirname(torch.__file__))')
 abi=$("$venv/bin/python" -c 'import torch; print(int(torch._C._GLIBCXX_USE_CXX11_ABI))')
+# The project is built on the machine that runs it, so the hot loops (the
+# validity check, the planners' nearest neighbours, the TOPP solver) are
+# compiled for this CPU's vector units. WAYMAKER_PORTABLE=1 builds binaries
+# for any x86-64 / aarch64 CPU instead. Results do not change: no float
+# reassociation is enabled either way.
+cpu_flags=', "-C", "target-cpu=native"'
+[ "${WAYMAKER_PORTABLE:-0}" = 1 ] && cpu_flags=''
 mkdir -p "$root/.cargo"
 config="$root/.cargo/config.toml"
 new=$(cat <<TOML
@@ -38,7 +45,7 @@ LIBTORCH_LIB = "$torch_dir"
 LIBTORCH_CXX11_ABI = "$abi"
 
 [target.'cfg(target_os = "linux")']
-rustflags = ["-C", "link-arg=-Wl,-rpath,$torch_dir/lib"]
+rustflags = ["-C", "link-arg=-Wl,-rpath,$torch_dir/lib"$cpu_flags]
 
 [build]
 rustdocflags = ["-C", "link-arg=-Wl,-rpath,$torch_dir/lib"]

@@ -1,25 +1,41 @@
 //! The fast exact validity checker of a planar capsule-link arm among
 //! rectangle obstacles — the check a sampling planner calls millions of times.
 //!
-//! Per state it checks the joint limits, computes every joint position with
-//! one branch-free `sin_cos` per joint on the cumulative angle, then tests
-//! each link against the earlier non-adjacent links and against the
-//! obstacles that can reach it, returning at the first contact.
-//! Each pair goes through a bounding-circle rejection, then the rectangle
-//! grown by the radius, then the exact segment distance. Obstacles that no
-//! configuration of a link can touch are pruned once, when the checker is
-//! built. No allocation per check (up to [`MAX_STACK_LINKS`] links).
+//! Per state it checks the joint limits, then computes every joint position
+//! with a branch-free `sin_cos` evaluated [`LANES`] cumulative angles at a
+//! time ([`sin_cos_x4`], one vector register). Each link is then tested
+//! against the obstacles that can reach it and against the earlier
+//! non-adjacent links, returning at the first contact:
+//!
+//! * **Obstacles, [`LANES`] at a time.** The link's end points are moved into
+//!   each obstacle's frame and the capsule's bounding box there is compared
+//!   with the rectangle: one separating-axis test on the rectangle's own axes,
+//!   branch-free across the lanes. Only the obstacles it cannot separate
+//!   (usually none) go through the exact capsule–rectangle test.
+//! * **Self-collision.** The pair's bounding boxes (grown by the contact
+//!   distance) first, the exact segment distance only when they overlap.
+//!
+//! Obstacles that no configuration of a link can touch are pruned once, when
+//! the checker is built, so the cost grows with the obstacles near each link
+//! rather than with all of them. No allocation per check (up to
+//! [`MAX_STACK_LINKS`] links), and no branch on data except the early exits.
 
 use std::cell::RefCell;
 
 use waymaker::{Error, JointLimits, Result, StateValidityChecker};
 
-use crate::geometry::{capsule_touches_rect, segment_segment_dist2, sin_cos};
+use wide::{f64x4, CmpGe, CmpLe};
+
+use crate::geometry::{capsule_touches_rect, capsules_touch, sin_cos, sin_cos_x4};
 use crate::scene::{PlanarArm, PlanningScene, RectObstacle};
 
 /// Arms up to this many links keep their scratch poses on the stack; longer
 /// ones use a reused thread-local buffer (still no allocation per check).
 pub const MAX_STACK_LINKS: usize = 32;
+
+/// Obstacles (and angles) handled together by the check: four `f64` fill
+/// one 256-bit vector register.
+pub const LANES: usize = 4;
 
 /// One link of a planar chain: a capsule of `radius` around the segment from
 /// its joint to the next joint, `length` along the link's x axis.
@@ -38,31 +54,112 @@ struct LinkData {
     length: f64,
     /// `radius + margin`: the capsule–rectangle contact distance.
     reach: f64,
-    /// Bounding-circle radius of the grown capsule.
-    bound: f64,
+    /// Range of this link's blocks in `PlanarArmChecker::obstacles`.
     obstacles: (u32, u32),
+    /// Range of this link's pairs in `PlanarArmChecker::pairs`.
     pairs: (u32, u32),
 }
 
+/// [`LANES`] obstacles one link can reach, structure of arrays. Unused lanes
+/// hold an obstacle that every box test separates (`grown = -inf`).
 #[derive(Clone, Copy, Debug)]
-struct ObstacleData {
-    center: [f64; 2],
-    cos: f64,
-    sin: f64,
-    half: [f64; 2],
-    /// Circumradius of the rectangle.
-    bound: f64,
+struct ObstacleLanes {
+    center_x: f64x4,
+    center_y: f64x4,
+    cos: f64x4,
+    sin: f64x4,
+    /// Half extents grown by the link's reach: the bounds of the box test.
+    grown_x: f64x4,
+    grown_y: f64x4,
+    half: [[f64; 2]; LANES],
+}
+
+impl ObstacleLanes {
+    fn empty() -> Self {
+        Self {
+            center_x: f64x4::ZERO,
+            center_y: f64x4::ZERO,
+            cos: f64x4::ONE,
+            sin: f64x4::ZERO,
+            grown_x: f64x4::splat(f64::NEG_INFINITY),
+            grown_y: f64x4::splat(f64::NEG_INFINITY),
+            half: [[0.0; 2]; LANES],
+        }
+    }
+
+    fn set(&mut self, lane: usize, ob: &RectObstacle, reach: f64) {
+        let (sin, cos) = ob.angle.sin_cos();
+        let [hx, hy] = ob.half_extents;
+        self.center_x.as_array_mut()[lane] = ob.center[0];
+        self.center_y.as_array_mut()[lane] = ob.center[1];
+        self.cos.as_array_mut()[lane] = cos;
+        self.sin.as_array_mut()[lane] = sin;
+        self.grown_x.as_array_mut()[lane] = hx + reach;
+        self.grown_y.as_array_mut()[lane] = hy + reach;
+        self.half[lane] = [hx, hy];
+    }
+
+    /// Whether the capsule `a b` of radius `reach` touches one of the
+    /// obstacles: the box test on every lane at once, then the exact test
+    /// on the lanes it cannot separate.
+    #[inline(always)]
+    fn touched_by(&self, a: [f64; 2], b: [f64; 2], reach: f64) -> bool {
+        let (c, s) = (self.cos, self.sin);
+        let (ax, ay) = (
+            f64x4::splat(a[0]) - self.center_x,
+            f64x4::splat(a[1]) - self.center_y,
+        );
+        let (bx, by) = (
+            f64x4::splat(b[0]) - self.center_x,
+            f64x4::splat(b[1]) - self.center_y,
+        );
+        let (lax, lay) = (c * ax + s * ay, c * ay - s * ax);
+        let (lbx, lby) = (c * bx + s * by, c * by - s * bx);
+        let (gx, gy) = (self.grown_x, self.grown_y);
+        let hit = lax.fast_min(lbx).cmp_le(gx)
+            & lax.fast_max(lbx).cmp_ge(-gx)
+            & lay.fast_min(lby).cmp_le(gy)
+            & lay.fast_max(lby).cmp_ge(-gy);
+        let mut mask = hit.move_mask();
+        if mask == 0 {
+            return false;
+        }
+        let (lax, lay, lbx, lby) = (
+            lax.to_array(),
+            lay.to_array(),
+            lbx.to_array(),
+            lby.to_array(),
+        );
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if capsule_touches_rect([lax[l], lay[l]], [lbx[l], lby[l]], self.half[l], reach) {
+                return true;
+            }
+        }
+        false
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
 struct PairData {
     other: u32,
-    /// `(r_i + r_j + margin)^2`.
+    /// `r_i + r_j + margin`.
+    contact: f64,
+    /// Its square.
     contact2: f64,
-    /// Squared bounding distance of the two grown capsules' centres, times
-    /// 4 (the check compares doubled midpoints).
-    bound2_x4: f64,
 }
+
+/// One step of the check: a link against one block of obstacles, or a link
+/// against the earlier links it may touch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Step {
+    Obstacles { link: u32, block: u32 },
+    Pairs { link: u32 },
+}
+
+/// Random states the builder draws to order the check's steps.
+const ORDER_SAMPLES: usize = 2048;
 
 /// Builds a [`PlanarArmChecker`] from links, obstacles and options.
 ///
@@ -163,25 +260,30 @@ impl PlanarArmCheckerBuilder {
         let limits = JointLimits::new(self.links.iter().map(|l| l.limits).collect())?;
 
         let mut links = Vec::with_capacity(n);
-        let mut obstacles = Vec::new();
+        let mut obstacles: Vec<ObstacleLanes> = Vec::new();
         let mut pairs = Vec::new();
         let mut reach_from_base = 0.0;
         for (i, l) in self.links.iter().enumerate() {
             reach_from_base += l.length;
             let reach = l.radius + self.margin;
             let start = obstacles.len() as u32;
+            let mut lane = LANES;
             for ob in &self.obstacles {
-                let data = ObstacleData::new(ob);
                 // The whole link lies within `reach_from_base` of the base:
                 // an obstacle farther than that (plus the radius) is out of
-                // its reach in every configuration.
-                // (conservative, exact rejection)
-                let base_local = data.local(self.base);
-                let d2 = crate::geometry::point_rect_dist2(base_local, data.half);
+                // its reach in every configuration (a conservative, exact
+                // rejection).
+                let d2 = ob.point_dist2(self.base);
                 let limit = reach_from_base + reach;
-                if d2 <= limit * limit {
-                    obstacles.push(data);
+                if d2 > limit * limit {
+                    continue;
                 }
+                if lane == LANES {
+                    obstacles.push(ObstacleLanes::empty());
+                    lane = 0;
+                }
+                obstacles.last_mut().expect("pushed").set(lane, ob, reach);
+                lane += 1;
             }
             let pair_start = pairs.len() as u32;
             if self.self_collision {
@@ -189,55 +291,44 @@ impl PlanarArmCheckerBuilder {
                     if self.allowed_pairs.contains(&(j, i)) {
                         continue;
                     }
-                    let o = &self.links[j];
-                    let contact = l.radius + o.radius + self.margin;
-                    let bound = 0.5 * (l.length + o.length) + contact;
+                    let contact = l.radius + self.links[j].radius + self.margin;
                     pairs.push(PairData {
                         other: j as u32,
+                        contact,
                         contact2: contact * contact,
-                        bound2_x4: 4.0 * bound * bound,
                     });
                 }
             }
             links.push(LinkData {
                 length: l.length,
                 reach,
-                bound: 0.5 * l.length + reach,
                 obstacles: (start, obstacles.len() as u32),
                 pairs: (pair_start, pairs.len() as u32),
             });
         }
-        Ok(PlanarArmChecker {
+        let mut order = Vec::new();
+        for (i, link) in links.iter().enumerate() {
+            for block in link.obstacles.0..link.obstacles.1 {
+                order.push(Step::Obstacles {
+                    link: i as u32,
+                    block,
+                });
+            }
+            if link.pairs.0 < link.pairs.1 {
+                order.push(Step::Pairs { link: i as u32 });
+            }
+        }
+        let mut checker = PlanarArmChecker {
             base: self.base,
             limits,
             links,
             obstacles,
             pairs,
             margin: self.margin,
-        })
-    }
-}
-
-impl ObstacleData {
-    fn new(ob: &RectObstacle) -> Self {
-        let (sin, cos) = ob.angle.sin_cos();
-        let half = ob.half_extents;
-        Self {
-            center: ob.center,
-            cos,
-            sin,
-            half,
-            bound: (half[0] * half[0] + half[1] * half[1]).sqrt(),
-        }
-    }
-
-    #[inline(always)]
-    fn local(&self, p: [f64; 2]) -> [f64; 2] {
-        let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
-        [
-            self.cos * dx + self.sin * dy,
-            -self.sin * dx + self.cos * dy,
-        ]
+            order,
+        };
+        checker.order_steps_by_rejections();
+        Ok(checker)
     }
 }
 
@@ -248,13 +339,16 @@ pub struct PlanarArmChecker {
     base: [f64; 2],
     limits: JointLimits,
     links: Vec<LinkData>,
-    obstacles: Vec<ObstacleData>,
+    obstacles: Vec<ObstacleLanes>,
     pairs: Vec<PairData>,
     margin: f64,
+    /// The steps of the check, the ones that reject most often first.
+    order: Vec<Step>,
 }
 
 thread_local! {
-    static LONG_ARM_SCRATCH: RefCell<Vec<[f64; 2]>> = const { RefCell::new(Vec::new()) };
+    static LONG_ARM_SCRATCH: RefCell<(Vec<f64>, Vec<[f64; 2]>)> =
+        const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
 impl PlanarArmChecker {
@@ -333,63 +427,142 @@ impl PlanarArmChecker {
         out
     }
 
-    /// Collision test of a state already inside the limits. `starts` holds
-    /// at least `n + 1` points of scratch.
+    /// Collision test of a state already inside the limits, for the arm's
+    /// `links` (the whole arm; passed as a slice of known length so that the
+    /// loops unroll). `angles` holds at least `n` rounded up to [`LANES`]
+    /// values of scratch and `points` at least `n + 1`.
     #[inline(always)]
-    fn collision_free(&self, q: &[f64], starts: &mut [[f64; 2]]) -> bool {
-        let links = &self.links;
+    fn collision_free(
+        &self,
+        q: &[f64],
+        links: &[LinkData],
+        angles: &mut [f64],
+        points: &mut [[f64; 2]],
+    ) -> bool {
         let n = links.len();
-        // Forward kinematics first, branch-free so the sin/cos of all links
-        // overlap in the pipeline.
-        let mut p = self.base;
+        // Forward kinematics: cumulative angles, their sines and cosines
+        // LANES at a time, then the joint positions.
         let mut theta = 0.0;
-        starts[0] = p;
         for i in 0..n {
             theta += q[i];
-            let (s, c) = sin_cos(theta);
-            p = [p[0] + links[i].length * c, p[1] + links[i].length * s];
-            starts[i + 1] = p;
+            angles[i] = theta;
         }
-        for (i, link) in links.iter().enumerate() {
-            let (a, b) = (starts[i], starts[i + 1]);
-            let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-            // Self-collision with earlier non-adjacent links: cheapest first.
-            let (s0, s1) = link.pairs;
-            for pair in &self.pairs[s0 as usize..s1 as usize] {
+        let mut p = self.base;
+        points[0] = p;
+        for (chunk, group) in links.chunks(LANES).enumerate() {
+            let x: [f64; LANES] = angles[chunk * LANES..(chunk + 1) * LANES]
+                .try_into()
+                .expect("LANES angles");
+            let (s, c) = sin_cos_x4(f64x4::from(x));
+            let (s, c) = (s.to_array(), c.to_array());
+            for (l, link) in group.iter().enumerate() {
+                p = [p[0] + link.length * c[l], p[1] + link.length * s[l]];
+                points[chunk * LANES + l + 1] = p;
+            }
+        }
+        !self
+            .order
+            .iter()
+            .any(|&step| self.step_touches(step, &links[..n], &points[..=n]))
+    }
+
+    /// Whether a step of the check finds a contact, given the joint
+    /// positions.
+    #[inline(always)]
+    fn step_touches(&self, step: Step, links: &[LinkData], points: &[[f64; 2]]) -> bool {
+        match step {
+            Step::Obstacles { link, block } => {
+                let i = link as usize;
+                self.obstacles[block as usize].touched_by(points[i], points[i + 1], links[i].reach)
+            }
+            Step::Pairs { link } => self.pairs_touch(&links[link as usize], link as usize, points),
+        }
+    }
+
+    /// Whether link `i` touches one of the earlier links it is checked
+    /// against: bounding boxes grown by the contact distance first, for all
+    /// the pairs without a branch, then the exact test on the rest.
+    #[inline(always)]
+    fn pairs_touch(&self, link: &LinkData, i: usize, points: &[[f64; 2]]) -> bool {
+        let (a, b) = (points[i], points[i + 1]);
+        let (ax0, ax1) = if a[0] < b[0] {
+            (a[0], b[0])
+        } else {
+            (b[0], a[0])
+        };
+        let (ay0, ay1) = if a[1] < b[1] {
+            (a[1], b[1])
+        } else {
+            (b[1], a[1])
+        };
+        let (s0, s1) = link.pairs;
+        for chunk in self.pairs[s0 as usize..s1 as usize].chunks(64) {
+            let mut mask = 0u64;
+            for (k, pair) in chunk.iter().enumerate() {
                 let j = pair.other as usize;
-                let (c, d) = (starts[j], starts[j + 1]);
-                let (ex, ey) = (2.0 * mid[0] - c[0] - d[0], 2.0 * mid[1] - c[1] - d[1]);
-                if ex * ex + ey * ey > pair.bound2_x4 {
-                    continue;
-                }
-                if segment_segment_dist2(c, d, a, b) <= pair.contact2 {
-                    return false;
-                }
+                let (c, d) = (points[j], points[j + 1]);
+                let e = pair.contact;
+                let apart = (c[0].min(d[0]) > ax1 + e)
+                    | (c[0].max(d[0]) < ax0 - e)
+                    | (c[1].min(d[1]) > ay1 + e)
+                    | (c[1].max(d[1]) < ay0 - e);
+                mask |= u64::from(!apart) << k;
             }
-            let (o0, o1) = link.obstacles;
-            for ob in &self.obstacles[o0 as usize..o1 as usize] {
-                let (ex, ey) = (mid[0] - ob.center[0], mid[1] - ob.center[1]);
-                let bound = link.bound + ob.bound;
-                if ex * ex + ey * ey > bound * bound {
-                    continue;
-                }
-                if capsule_touches_rect(ob.local(a), ob.local(b), ob.half, link.reach) {
-                    return false;
+            while mask != 0 {
+                let pair = &chunk[mask.trailing_zeros() as usize];
+                mask &= mask - 1;
+                let j = pair.other as usize;
+                if capsules_touch(points[j], points[j + 1], a, b, pair.contact2) {
+                    return true;
                 }
             }
         }
-        true
+        false
+    }
+
+    /// Orders the steps so that the ones that find a contact most often
+    /// come first: the check stops at the first contact, so on a colliding
+    /// state it then does less work. The rates are counted on
+    /// [`ORDER_SAMPLES`] uniform random states within the joint limits,
+    /// the distribution sampling planners draw from, with a fixed seed (the
+    /// same scene always gives the same order). Which steps run never
+    /// depends on the order, only how soon a colliding state is rejected.
+    fn order_steps_by_rejections(&mut self) {
+        use rand::{Rng, SeedableRng};
+        let n = self.links.len();
+        let samples = ORDER_SAMPLES
+            .min(4_000_000 / self.order.len().max(1))
+            .max(64);
+        let mut rng = waymaker::SeededRng::seed_from_u64(0x5eed_0bde);
+        let mut q = vec![0.0; n];
+        let mut points = vec![[0.0; 2]; n + 1];
+        let mut hits = vec![0u32; self.order.len()];
+        for _ in 0..samples {
+            for (x, &(lo, hi)) in q.iter_mut().zip(self.limits.bounds()) {
+                *x = rng.random_range(lo..=hi);
+            }
+            self.joint_positions_into(&q, &mut points);
+            for (h, &step) in hits.iter_mut().zip(&self.order) {
+                *h += u32::from(self.step_touches(step, &self.links, &points));
+            }
+        }
+        let mut ranked: Vec<(u32, Step)> =
+            hits.into_iter().zip(self.order.iter().copied()).collect();
+        // Stable: equally useful steps keep the link order.
+        ranked.sort_by_key(|&(h, _)| std::cmp::Reverse(h));
+        self.order = ranked.into_iter().map(|(_, step)| step).collect();
     }
 }
 
-/// Runs `collision_free` with exactly-sized stack scratch, so that small arms
-/// neither zero a large buffer nor loop over unknown lengths.
+/// Runs `collision_free` on an arm of exactly `$k` links with stack scratch
+/// of exactly the needed size, so that every loop has a constant trip count.
 macro_rules! dispatch_by_links {
     ($self:ident, $q:ident, $n:ident, $($k:literal)*) => {
         match $n {
             $($k => {
-                let mut starts = [[0.0; 2]; $k + 1];
-                $self.collision_free($q, &mut starts)
+                let mut angles = [0.0; { ($k as usize).div_ceil(LANES) * LANES }];
+                let mut points = [[0.0; 2]; $k + 1];
+                $self.collision_free(&$q[..$k], &$self.links[..$k], &mut angles, &mut points)
             })*
             _ => $self.collision_free_long($q),
         }
@@ -400,14 +573,17 @@ impl PlanarArmChecker {
     #[inline(never)]
     fn collision_free_long(&self, q: &[f64]) -> bool {
         let n = self.links.len();
-        if n < MAX_STACK_LINKS {
-            let mut starts = [[0.0; 2]; MAX_STACK_LINKS + 1];
-            return self.collision_free(q, &mut starts);
+        if n <= MAX_STACK_LINKS {
+            let mut angles = [0.0; MAX_STACK_LINKS];
+            let mut points = [[0.0; 2]; MAX_STACK_LINKS + 1];
+            return self.collision_free(q, &self.links, &mut angles, &mut points);
         }
         LONG_ARM_SCRATCH.with(|buf| {
             let mut buf = buf.borrow_mut();
-            buf.resize(n + 1, [0.0; 2]);
-            self.collision_free(q, &mut buf)
+            let (angles, points) = &mut *buf;
+            angles.resize(n.div_ceil(LANES) * LANES, 0.0);
+            points.resize(n + 1, [0.0; 2]);
+            self.collision_free(q, &self.links, angles, points)
         })
     }
 }

@@ -4,49 +4,101 @@
 
 use std::f64::consts::FRAC_2_PI;
 
+use wide::{f64x4, CmpEq, CmpGe, CmpLe};
+
+// The constants are fdlibm's, digit for digit.
+#[allow(clippy::excessive_precision)]
+mod kernel {
+    pub const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+    pub const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+    pub const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    pub const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-01,
+        8.333_333_333_322_489_461_24e-03,
+        -1.984_126_982_985_794_931_34e-04,
+        2.755_731_370_707_006_767_89e-06,
+        -2.505_076_025_340_686_341_95e-08,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    pub const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-02,
+        -1.388_888_888_887_410_957_49e-03,
+        2.480_158_728_947_672_941_78e-05,
+        -2.755_731_435_139_066_330_35e-07,
+        2.087_572_321_298_174_827_90e-09,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+}
+
 /// `(sin x, cos x)` within about one ulp for `|x| < 2^20`, branch-free
 /// (Cody–Waite reduction by π/2, fdlibm's minimax kernels on [-π/4, π/4]).
 /// Several times faster than two libm calls, which is what matters in the
-/// forward kinematics of a collision check.
+/// forward kinematics of a collision check. Bit for bit the same as each
+/// lane of [`sin_cos_x4`].
 ///
 /// ```
 /// let (s, c) = waymaker_robot::geometry::sin_cos(2.5);
 /// assert!((s - 2.5f64.sin()).abs() < 1e-15 && (c - 2.5f64.cos()).abs() < 1e-15);
 /// ```
-// The constants are fdlibm's, digit for digit.
-#[allow(clippy::excessive_precision)]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
-    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
-    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
-    let kf = (x * FRAC_2_PI + ROUND) - ROUND;
-    let k = kf as i64;
-    let r = (x - kf * PIO2_1) - kf * PIO2_1T;
+    use kernel::*;
+    let k = (x * FRAC_2_PI + ROUND) - ROUND;
+    let r = (x - k * PIO2_1) - k * PIO2_1T;
     let z = r * r;
-    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let cos_r = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    // Quadrant k mod 4 maps (sin r, cos r) to (s, c) = (sin r, cos r),
+    let sin_r = r + r * z * (S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])))));
+    let cos_r = 1.0 - 0.5 * z
+        + z * z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+    // Quadrant k mod 4 maps (sin r, cos r) to (sin r, cos r),
     // (cos r, -sin r), (-sin r, -cos r), (-cos r, sin r); done without
     // branches (random angles would mispredict them).
+    let k = k as i64;
     let odd = (k & 1) as f64;
     let s = sin_r * (1.0 - odd) + cos_r * odd;
     let c = cos_r * (1.0 - odd) + sin_r * odd;
     let s = f64::from_bits(s.to_bits() ^ (((k as u64) & 2) << 62));
     let c = f64::from_bits(c.to_bits() ^ ((((k + 1) as u64) & 2) << 62));
     (s, c)
+}
+
+/// [`sin_cos`] of four angles at once in one vector register (AVX where the
+/// build targets it), with the same operations in the same order, so every
+/// lane equals [`sin_cos`] bit for bit. The quadrant comes from float
+/// arithmetic alone: with `k` integer-valued, `frac(k / 2)` is 0 or 1/2 and
+/// `frac(k / 4)` is `(k mod 4) / 4`, exactly.
+///
+/// ```
+/// use waymaker_robot::geometry::{sin_cos, sin_cos_x4};
+/// let x = [0.3, -2.0, 3.1, 7.5];
+/// let (s, c) = sin_cos_x4(wide::f64x4::from(x));
+/// for k in 0..4 {
+///     assert_eq!((s.to_array()[k], c.to_array()[k]), sin_cos(x[k]));
+/// }
+/// ```
+#[inline(always)]
+pub fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
+    use kernel::*;
+    let splat = f64x4::splat;
+    let k = (x * splat(FRAC_2_PI) + splat(ROUND)) - splat(ROUND);
+    let r = (x - k * splat(PIO2_1)) - k * splat(PIO2_1T);
+    let z = r * r;
+    let poly = |c: &[f64; 6]| {
+        splat(c[0])
+            + z * (splat(c[1])
+                + z * (splat(c[2]) + z * (splat(c[3]) + z * (splat(c[4]) + z * splat(c[5])))))
+    };
+    let sin_r = r + r * z * poly(&S);
+    let cos_r = (splat(1.0) - splat(0.5) * z) + z * z * poly(&C);
+    let half = k * splat(0.5);
+    let odd = (half - half.floor()) * splat(2.0);
+    let even = splat(1.0) - odd;
+    let quarter = k * splat(0.25);
+    let m = quarter - quarter.floor();
+    let negative_sin = m.cmp_ge(splat(0.5));
+    let negative_cos = m.cmp_eq(splat(0.25)) | m.cmp_eq(splat(0.5));
+    let s = sin_r * even + cos_r * odd;
+    let c = cos_r * even + sin_r * odd;
+    (negative_sin.blend(-s, s), negative_cos.blend(-c, c))
 }
 
 /// Squared distance from point `p` to segment `a b`.
@@ -106,6 +158,56 @@ pub fn segment_segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2])
         .min(point_segment_dist2(d, a, b))
 }
 
+/// Whether the segments `a b` and `c d` come within `contact` of each other
+/// (`contact2 = contact²`), i.e. whether capsules around them whose radii sum
+/// to `contact` touch or overlap. The same question as
+/// `segment_segment_dist2(a, b, c, d) <= contact2`, answered without a
+/// division or a branch: the four end-point-to-segment tests run in the
+/// lanes of one vector (a point is within `contact` of a segment when it is
+/// within `contact` of the nearer end, or projects inside the segment with
+/// `cross² <= contact² len²`), and the same lanes' cross products are the
+/// orientations of the proper-crossing test.
+///
+/// ```
+/// use waymaker_robot::geometry::capsules_touch;
+/// // Crossing segments (radii 0), then segments 0.125 apart: capsules
+/// // whose radii sum to 0.125 touch, thinner ones do not.
+/// assert!(capsules_touch([0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0], 0.0));
+/// assert!(capsules_touch([0.0, 0.0], [1.0, 0.0], [0.5, 0.125], [0.5, 1.0], 0.125 * 0.125));
+/// assert!(!capsules_touch([0.0, 0.0], [1.0, 0.0], [0.5, 0.125], [0.5, 1.0], 0.124 * 0.124));
+/// ```
+#[inline(always)]
+pub fn capsules_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2], contact2: f64) -> bool {
+    // Lane k tests point p_k against the segment s0_k -> s1_k.
+    let px = f64x4::from([a[0], b[0], c[0], d[0]]);
+    let py = f64x4::from([a[1], b[1], c[1], d[1]]);
+    let s0x = f64x4::from([c[0], c[0], a[0], a[0]]);
+    let s0y = f64x4::from([c[1], c[1], a[1], a[1]]);
+    let s1x = f64x4::from([d[0], d[0], b[0], b[0]]);
+    let s1y = f64x4::from([d[1], d[1], b[1], b[1]]);
+    let (ux, uy) = (s1x - s0x, s1y - s0y);
+    let (wx, wy) = (px - s0x, py - s0y);
+    let (vx, vy) = (px - s1x, py - s1y);
+    let e2 = f64x4::splat(contact2);
+    let dot = wx * ux + wy * uy;
+    let len2 = ux * ux + uy * uy;
+    let cross = wx * uy - wy * ux;
+    let near_start = (wx * wx + wy * wy).cmp_le(e2);
+    let near_end = (vx * vx + vy * vy).cmp_le(e2);
+    let near_inside = (cross * cross).cmp_le(e2 * len2);
+    let before = dot.cmp_le(f64x4::ZERO);
+    let after = dot.cmp_ge(len2);
+    let near = before.blend(near_start, after.blend(near_end, near_inside));
+    if near.any() {
+        return true;
+    }
+    // Proper crossing: a and b strictly on opposite sides of c d, and c and
+    // d strictly on opposite sides of a b (lanes 0-1 and 2-3 of `cross`).
+    let o = cross.to_array();
+    let opposite = |x: f64, y: f64| (x > 0.0 && y < 0.0) || (x < 0.0 && y > 0.0);
+    opposite(o[0], o[1]) && opposite(o[2], o[3])
+}
+
 /// Squared distance from point `p` to the axis-aligned rectangle
 /// `[-h, h]` centred at the origin (0 inside).
 #[inline(always)]
@@ -163,4 +265,64 @@ pub fn capsule_touches_rect(a: [f64; 2], b: [f64; 2], h: [f64; 2], r: f64) -> bo
         || point_segment_dist2([-h[0], h[1]], a, b) <= r2
         || point_segment_dist2([h[0], -h[1]], a, b) <= r2
         || point_segment_dist2([-h[0], -h[1]], a, b) <= r2
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+    use wide::f64x4;
+
+    use super::*;
+
+    #[test]
+    fn sin_cos_is_within_two_ulps_of_libm_and_lanes_match_bit_for_bit() {
+        let ulp = |x: f64| f64::EPSILON * x.abs().max(f64::MIN_POSITIVE);
+        for i in -200_000..=200_000 {
+            let x = i as f64 * 1.37e-4;
+            let (s, c) = sin_cos(x);
+            assert!(
+                (s - x.sin()).abs() <= 2.0 * ulp(x.sin()).max(1e-300),
+                "sin {x}"
+            );
+            assert!(
+                (c - x.cos()).abs() <= 2.0 * ulp(x.cos()).max(1e-300),
+                "cos {x}"
+            );
+            let (sv, cv) = sin_cos_x4(f64x4::from([x, -x, x + 1.0, 0.5 * x]));
+            for (k, y) in [x, -x, x + 1.0, 0.5 * x].into_iter().enumerate() {
+                let (s1, c1) = sin_cos(y);
+                assert_eq!(sv.to_array()[k].to_bits(), s1.to_bits(), "lane {k} sin {y}");
+                assert_eq!(cv.to_array()[k].to_bits(), c1.to_bits(), "lane {k} cos {y}");
+            }
+        }
+    }
+
+    fn point() -> impl Strategy<Value = [f64; 2]> {
+        prop::array::uniform2(-1.0f64..1.0)
+    }
+
+    proptest! {
+        /// The branch-free capsule test answers what the distance says,
+        /// except within rounding of the contact distance.
+        #[test]
+        fn capsules_touch_agrees_with_the_segment_distance(
+            a in point(), b in point(), c in point(), d in point(), e in 0.0f64..0.5
+        ) {
+            let d2 = segment_segment_dist2(a, b, c, d);
+            prop_assume!((d2.sqrt() - e).abs() > 1e-12);
+            prop_assert_eq!(capsules_touch(a, b, c, d, e * e), d2 <= e * e);
+        }
+
+        /// Touching segments (an end point on the other segment) touch at
+        /// contact distance 0.
+        #[test]
+        fn an_end_point_on_the_other_segment_touches(
+            a in point(), b in point(), c in point(), t in 0.0f64..=1.0
+        ) {
+            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            // p lies on a b up to rounding; a segment from p away from a b
+            // touches it at a contact of 1e-9.
+            prop_assert!(capsules_touch(a, b, p, c, 1e-18));
+        }
+    }
 }

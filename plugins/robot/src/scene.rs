@@ -149,6 +149,20 @@ impl RectObstacle {
         }
     }
 
+    /// Squared distance from point `p` to the rectangle (0 inside).
+    ///
+    /// ```
+    /// use waymaker_robot::scene::RectObstacle;
+    /// let ob = RectObstacle::axis_aligned([1.0, 0.0], [0.5, 0.5]);
+    /// assert!((ob.point_dist2([0.0, 0.0]) - 0.25).abs() < 1e-15);
+    /// ```
+    pub fn point_dist2(&self, p: [f64; 2]) -> f64 {
+        let (s, c) = self.angle.sin_cos();
+        let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
+        let local = [c * dx + s * dy, -s * dx + c * dy];
+        crate::geometry::point_rect_dist2(local, self.half_extents)
+    }
+
     /// Checks the obstacle's numbers; `field` is its path in the file.
     pub fn validate(&self, file: &str, field: &str) -> Result<()> {
         if !self.center.iter().all(|v| v.is_finite()) {

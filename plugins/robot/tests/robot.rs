@@ -78,7 +78,18 @@ fn fast_checker_agrees_with_parry_on_bench_scenes() {
 
 fn random_scene(rng: &mut SeededRng, k: usize) -> PlanningScene {
     let dof = rng.random_range(2..=9);
-    let link_lengths: Vec<f64> = (0..dof).map(|_| rng.random_range(0.04..0.15)).collect();
+    random_scene_of(rng, k, dof, 0.04..0.15)
+}
+
+fn random_scene_of(
+    rng: &mut SeededRng,
+    k: usize,
+    dof: usize,
+    lengths: std::ops::Range<f64>,
+) -> PlanningScene {
+    let link_lengths: Vec<f64> = (0..dof)
+        .map(|_| rng.random_range(lengths.clone()))
+        .collect();
     let reach: f64 = link_lengths.iter().sum();
     let arm = PlanarArm {
         base: [rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1)],
@@ -108,6 +119,27 @@ fn random_scene(rng: &mut SeededRng, k: usize) -> PlanningScene {
         motion_resolution: 0.01,
         time_limit_s: 1.0,
         queries: Vec::new(),
+    }
+}
+
+/// Arms longer than the checker's unrolled sizes (12 links), than its stack
+/// scratch (32) and than one 64-bit mask of pairs (65 and more).
+#[test]
+fn fast_checker_agrees_with_parry_on_long_arms() {
+    let mut rng = SeededRng::seed_from_u64(17);
+    for (k, dof) in [13, 33, 70].into_iter().enumerate() {
+        let mut scene = random_scene_of(&mut rng, k, dof, 0.01..0.03);
+        // Thin, nearly straight arms, so that both outcomes occur.
+        scene.arm.link_radius = 0.003;
+        let bend = 2.5 / dof as f64;
+        scene.arm.joint_limits = vec![[-bend, bend]; dof];
+        scene.arm.joint_limits[0] = [-3.1, 3.1];
+        scene.validate("long").unwrap();
+        let (valid, _) = assert_agrees(&scene, 0.0, 300, k as u64);
+        assert!(
+            valid > 0 && valid < 300,
+            "{dof} links: {valid} of 300 valid"
+        );
     }
 }
 
