@@ -18,6 +18,27 @@ pub trait StateValidityChecker: Send + Sync {
     fn joint_limits(&self) -> &JointLimits;
     /// Whether `q` is a valid state.
     fn is_valid(&self, q: &[f64]) -> bool;
+    /// Whether every one of `states` (consecutive runs of [`Self::dof`]
+    /// values) is valid; `false` when the length is not a whole number of
+    /// states. A checker may test them in any order, several at once (one
+    /// per vector lane, as the planar arm checker does), and stop at the
+    /// first invalid one. The default tests them one by one with
+    /// [`Self::is_valid`].
+    ///
+    /// ```
+    /// use waymaker::StateValidityChecker;
+    /// let world = waymaker::testing::BoxWorld::default();
+    /// assert!(world.all_valid(&[-0.9, -0.9, 0.9, 0.9]));
+    /// assert!(!world.all_valid(&[-0.9, -0.9, 0.0, 0.0]));
+    /// assert!(!world.all_valid(&[-0.9, -0.9, 0.9]));
+    /// ```
+    fn all_valid(&self, states: &[f64]) -> bool {
+        let dof = self.dof();
+        if dof == 0 || states.len() % dof != 0 {
+            return false;
+        }
+        states.chunks_exact(dof).all(|q| self.is_valid(q))
+    }
 }
 
 /// Result of checking a straight joint-space segment.

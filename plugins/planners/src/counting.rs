@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use waymaker::{JointLimits, StateValidityChecker};
 
-/// Wraps a checker and counts every [`StateValidityChecker::is_valid`] call.
+/// Wraps a checker and counts every state it checks, one by one
+/// ([`StateValidityChecker::is_valid`]) or in batches
+/// ([`StateValidityChecker::all_valid`]).
 ///
 /// ```
 /// use std::sync::Arc;
@@ -52,5 +54,13 @@ impl StateValidityChecker for CountingChecker {
     fn is_valid(&self, q: &[f64]) -> bool {
         self.count.fetch_add(1, Ordering::Relaxed);
         self.inner.is_valid(q)
+    }
+    /// Counts every state of the batch (the inner checker may test them
+    /// all at once).
+    #[inline]
+    fn all_valid(&self, states: &[f64]) -> bool {
+        let n = states.len() / self.inner.dof().max(1);
+        self.count.fetch_add(n as u64, Ordering::Relaxed);
+        self.inner.all_valid(states)
     }
 }

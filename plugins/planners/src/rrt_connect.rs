@@ -10,7 +10,7 @@ use waymaker::{
 };
 
 use crate::budget::BudgetClock;
-use crate::motion::{MotionChecking, SegmentChecker};
+use crate::motion::{MotionChecking, SegmentChecker, StridePass};
 use crate::nn::{FlatStates, KdIndex};
 
 /// OMPL's default range: this fraction of the space's maximum extent.
@@ -33,10 +33,13 @@ pub struct RrtConnectConfig {
     /// 0.2 × the joint limits' maximum extent.
     pub range: Option<f64>,
     /// Tree edges are checked at `coarse_factor` × the validator's
-    /// resolution while the trees grow; the edges of a candidate solution are
-    /// then checked at the full resolution, and a blocked edge's subtree is
-    /// dropped (lazy collision checking). 1 checks every edge fully as it is
-    /// added (OMPL's behaviour). Ignored with `motion_checking = "validator"`.
+    /// resolution while the trees grow (every `coarse_factor`-th sample of
+    /// the full-resolution check, the factor rounded down to a whole
+    /// number); the edges of a candidate solution are then checked at the
+    /// full resolution, skipping the samples already checked, and a blocked
+    /// edge's subtree is dropped (lazy collision checking). 1 checks every
+    /// edge fully as it is added (OMPL's behaviour). Ignored with
+    /// `motion_checking = "validator"`.
     pub coarse_factor: f64,
     /// When an extension's end state is invalid, retry at half the step
     /// this many times before the extension is trapped (0: OMPL's
@@ -73,7 +76,8 @@ impl PlannerConfig for RrtConnectConfig {
 struct Tree {
     states: FlatStates,
     parents: Vec<u32>,
-    /// Whether the edge to the parent was checked at the full resolution.
+    /// Whether the edge to the parent was checked at the full resolution
+    /// (otherwise only its coarse samples were).
     verified: Vec<bool>,
     remap: Vec<u32>,
     /// Nearest-neighbour index over `states` (a linear scan while small).
@@ -244,7 +248,7 @@ impl RrtConnect {
         is_start_tree: bool,
         target: &[f64],
         range: f64,
-        coarse: Option<f64>,
+        coarse: Option<usize>,
         backoff: usize,
         validator: &dyn MotionValidator,
         segment: &mut SegmentChecker,
@@ -291,7 +295,9 @@ impl RrtConnect {
             (&new_state[..], &near[..])
         };
         let valid = match coarse {
-            Some(resolution) => segment.interior_at(validator, from, to, resolution),
+            Some(stride) => {
+                segment.interior_strided(validator, from, to, stride, StridePass::Multiples)
+            }
             None => segment.motion_between_valid(validator, from, to),
         };
         if !valid {
@@ -308,11 +314,13 @@ impl RrtConnect {
 
 impl RrtConnect {
     /// Checks the not yet verified edges of the candidate solution through
-    /// `start_index` and `goal_index` at the full resolution, in the path's
+    /// `start_index` and `goal_index` at the full resolution (the samples
+    /// the coarse pass skipped), in the path's
     /// direction. A blocked edge's subtree is dropped and `false` returned.
     fn verify(
         &mut self,
         validator: &dyn MotionValidator,
+        stride: usize,
         start_index: u32,
         goal_index: u32,
     ) -> bool {
@@ -327,7 +335,11 @@ impl RrtConnect {
                 if !tree.verified[i as usize] {
                     let (a, b) = (tree.states.get(p), tree.states.get(i));
                     let (from, to) = if is_start { (a, b) } else { (b, a) };
-                    if !self.segment.motion_between_valid(validator, from, to) {
+                    let rest = StridePass::Others;
+                    if !self
+                        .segment
+                        .interior_strided(validator, from, to, stride, rest)
+                    {
                         tree.remove_subtree(i);
                         return false;
                     }
@@ -372,9 +384,9 @@ impl Planner for RrtConnect {
             return done(PlannerStatus::InvalidGoal, 0);
         }
         let range = self.range_for(validator);
-        let coarse = (self.config.motion_checking == MotionChecking::Bisection
-            && self.config.coarse_factor > 1.0)
-            .then(|| self.config.coarse_factor * validator.resolution());
+        let stride = self.config.coarse_factor.floor() as usize;
+        let coarse = (self.config.motion_checking == MotionChecking::Bisection && stride > 1)
+            .then_some(stride);
         let bounds = checker.joint_limits().bounds().to_vec();
         self.start_tree.reset(problem.start);
         self.goal_tree.reset(problem.goal);
@@ -436,7 +448,7 @@ impl Planner for RrtConnect {
                     } else {
                         (other_index, added)
                     };
-                    if !self.verify(validator, start_index, goal_index) {
+                    if !self.verify(validator, stride, start_index, goal_index) {
                         extend_start = !extend_start;
                         continue;
                     }

@@ -32,6 +32,13 @@ pub struct SimplifierConfig {
     pub bspline_steps: usize,
     /// How segments are checked.
     pub motion_checking: MotionChecking,
+    /// The whole sequence (vertex reduction, shortcuts, corner cutting) runs
+    /// again while a pass shortens the path by more than
+    /// [`Self::min_pass_gain`], at most this many passes (OMPL runs one; each
+    /// later pass starts from a shorter path with new random pairs).
+    pub max_passes: usize,
+    /// Relative length reduction a pass must reach for another to follow.
+    pub min_pass_gain: f64,
 }
 
 impl Default for SimplifierConfig {
@@ -43,6 +50,8 @@ impl Default for SimplifierConfig {
             max_rounds: 5,
             bspline_steps: 3,
             motion_checking: MotionChecking::Bisection,
+            max_passes: 4,
+            min_pass_gain: 0.005,
         }
     }
 }
@@ -61,6 +70,15 @@ impl SimplifierConfig {
             return bad(
                 "range_ratio",
                 format!("must be in (0, 1], got {}", self.range_ratio),
+            );
+        }
+        if self.max_passes == 0 {
+            return bad("max_passes", "must be at least 1".into());
+        }
+        if !(self.min_pass_gain >= 0.0 && self.min_pass_gain < 1.0) {
+            return bad(
+                "min_pass_gain",
+                format!("must be in [0, 1), got {}", self.min_pass_gain),
             );
         }
         if !(0.0..0.5).contains(&self.snap_to_vertex) {
@@ -135,34 +153,55 @@ impl PathSimplifier {
         if states.len() < 3 {
             return JointPath::new(states);
         }
+        let mut length = JointPath::new(states.clone()).length();
+        for _ in 0..self.config.max_passes {
+            self.simplify_pass(&mut states, validator, rng, &clock);
+            let shorter = JointPath::new(states.clone()).length();
+            let gain = (length - shorter) / length.max(f64::MIN_POSITIVE);
+            length = shorter;
+            if gain <= self.config.min_pass_gain || clock.out_of_time() || states.len() < 3 {
+                break;
+            }
+        }
+        JointPath::new(states)
+    }
+
+    /// One pass of OMPL's sequence: vertex reduction, shortcuts, corner
+    /// cutting and vertex reduction again, each while it improves.
+    fn simplify_pass(
+        &mut self,
+        states: &mut Vec<Vec<f64>>,
+        validator: &dyn MotionValidator,
+        rng: &mut SeededRng,
+        clock: &BudgetClock,
+    ) {
         let mut rounds = 0;
         while rounds < self.config.max_rounds && !clock.out_of_time() {
             rounds += 1;
-            if !self.reduce_vertices(&mut states, validator, rng, &clock) {
+            if !self.reduce_vertices(states, validator, rng, clock) {
                 break;
             }
         }
         rounds = 0;
         while rounds < self.config.max_rounds && !clock.out_of_time() {
             rounds += 1;
-            if !self.shortcut(&mut states, validator, rng, &clock) {
+            if !self.shortcut(states, validator, rng, clock) {
                 break;
             }
         }
         if self.config.bspline_steps > 0 && !clock.out_of_time() {
             let min_change = JointPath::new(states.clone()).length() / 100.0;
-            self.smooth_bspline(&mut states, validator, min_change, &clock);
+            self.smooth_bspline(states, validator, min_change, clock);
             // Corner cutting multiplies the vertices; drop the redundant ones.
-            self.remove_duplicates(&mut states);
+            self.remove_duplicates(states);
             rounds = 0;
             while rounds < self.config.max_rounds && !clock.out_of_time() {
                 rounds += 1;
-                if !self.reduce_vertices(&mut states, validator, rng, &clock) {
+                if !self.reduce_vertices(states, validator, rng, clock) {
                     break;
                 }
             }
         }
-        JointPath::new(states)
     }
 
     /// OMPL's `reduceVertices`: joins random vertex pairs by a straight

@@ -20,6 +20,8 @@
 //! rather than with all of them. No allocation per check (up to
 //! [`MAX_STACK_LINKS`] links), and no branch on data except the early exits.
 
+mod batch;
+
 use std::cell::RefCell;
 
 use waymaker::{Error, JointLimits, Result, StateValidityChecker};
@@ -318,6 +320,28 @@ impl PlanarArmCheckerBuilder {
                 order.push(Step::Pairs { link: i as u32 });
             }
         }
+        // The batched check takes each obstacle from the first link that
+        // can reach it (the same conservative rejection) to the tip.
+        let mut batch_obstacles = Vec::new();
+        for ob in &self.obstacles {
+            let d2 = ob.point_dist2(self.base);
+            let mut reach_from_base = 0.0;
+            let first = self.links.iter().position(|l| {
+                reach_from_base += l.length;
+                let limit = reach_from_base + l.radius + self.margin;
+                d2 <= limit * limit
+            });
+            if let Some(first) = first {
+                let (sin, cos) = ob.angle.sin_cos();
+                batch_obstacles.push(batch::BatchObstacle {
+                    center: ob.center,
+                    cos,
+                    sin,
+                    half: ob.half_extents,
+                    first_link: first as u32,
+                });
+            }
+        }
         let mut checker = PlanarArmChecker {
             base: self.base,
             limits,
@@ -326,6 +350,7 @@ impl PlanarArmCheckerBuilder {
             pairs,
             margin: self.margin,
             order,
+            batch_obstacles,
         };
         checker.order_steps_by_rejections();
         Ok(checker)
@@ -344,6 +369,8 @@ pub struct PlanarArmChecker {
     margin: f64,
     /// The steps of the check, the ones that reject most often first.
     order: Vec<Step>,
+    /// The obstacles one by one, for the batched check.
+    batch_obstacles: Vec<batch::BatchObstacle>,
 }
 
 thread_local! {
@@ -460,10 +487,12 @@ impl PlanarArmChecker {
                 points[chunk * LANES + l + 1] = p;
             }
         }
-        !self
-            .order
-            .iter()
-            .any(|&step| self.step_touches(step, &links[..n], &points[..=n]))
+        for &step in &self.order {
+            if self.step_touches(step, &links[..n], &points[..=n]) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Whether a step of the check finds a contact, given the joint
@@ -606,6 +635,23 @@ impl StateValidityChecker for PlanarArmChecker {
                 return false;
             }
         }
+        self.collision_free_one(q)
+    }
+
+    /// Checks several states at once, one per vector lane: the forward
+    /// kinematics and box tests of four states together, exact tests only
+    /// where the box tests cannot separate. Each lane computes what
+    /// [`Self::is_valid`] computes, so the answer is the same.
+    fn all_valid(&self, states: &[f64]) -> bool {
+        self.all_valid_batched(states)
+    }
+}
+
+impl PlanarArmChecker {
+    /// The collision test of one state already inside the limits.
+    #[inline(always)]
+    fn collision_free_one(&self, q: &[f64]) -> bool {
+        let n = self.links.len();
         dispatch_by_links!(self, q, n, 1 2 3 4 5 6 7 8 9 10 11 12)
     }
 }

@@ -143,6 +143,57 @@ fn fast_checker_agrees_with_parry_on_long_arms() {
     }
 }
 
+/// The batched check (four states per vector lane group) answers exactly
+/// what the one-state check answers, on batches of every length and on
+/// arms short enough to unroll and longer.
+#[test]
+fn batched_check_agrees_with_the_single_state_check() {
+    let mut rng = SeededRng::seed_from_u64(23);
+    let mut scenes: Vec<PlanningScene> = ["arm4-obs4.json", "arm7-obs8.json"]
+        .iter()
+        .map(|f| PlanningScene::from_json_file(&bench(f)).unwrap())
+        .collect();
+    scenes.extend((0..10).map(|k| random_scene(&mut rng, k)));
+    let mut long = random_scene_of(&mut rng, 99, 15, 0.01..0.03);
+    long.arm.link_radius = 0.003;
+    long.arm.joint_limits = vec![[-0.2, 0.2]; 15];
+    scenes.push(long);
+    let (mut valid_batches, mut invalid_batches) = (0, 0);
+    for scene in &scenes {
+        let checker = PlanarArmChecker::try_from_scene(scene).unwrap();
+        for _ in 0..400 {
+            let len = rng.random_range(1..=9);
+            let states: Vec<f64> = (0..len)
+                .flat_map(|_| random_state(&mut rng, &checker))
+                .collect();
+            let expected = states.chunks(checker.dof()).all(|q| checker.is_valid(q));
+            assert_eq!(
+                checker.all_valid(&states),
+                expected,
+                "{}: {states:?}",
+                scene.name
+            );
+            if expected {
+                valid_batches += 1;
+            } else {
+                invalid_batches += 1;
+            }
+            // One state at a time, in every lane position.
+            for q in states.chunks(checker.dof()) {
+                assert_eq!(checker.all_valid(q), checker.is_valid(q));
+            }
+        }
+        if checker.dof() > 1 {
+            // Not a whole number of states.
+            assert!(!checker.all_valid(&vec![0.0; checker.dof() + 1]));
+        }
+    }
+    assert!(
+        valid_batches > 100 && invalid_batches > 100,
+        "{valid_batches} / {invalid_batches}"
+    );
+}
+
 #[test]
 fn fast_checker_agrees_with_parry_on_random_scenes() {
     let mut rng = SeededRng::seed_from_u64(5);
