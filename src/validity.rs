@@ -39,6 +39,28 @@ pub trait StateValidityChecker: Send + Sync {
         }
         states.chunks_exact(dof).all(|q| self.is_valid(q))
     }
+    /// The validity of each of `states` (consecutive runs of [`Self::dof`]
+    /// values) written to `valid`, one entry per state; all `false` when the
+    /// lengths do not match. A checker may test several at once. The
+    /// default calls [`Self::is_valid`] on each.
+    ///
+    /// ```
+    /// use waymaker::StateValidityChecker;
+    /// let world = waymaker::testing::BoxWorld::default();
+    /// let mut valid = [true; 2];
+    /// world.validity_of_each(&[-0.9, -0.9, 0.0, 0.0], &mut valid);
+    /// assert_eq!(valid, [true, false]);
+    /// ```
+    fn validity_of_each(&self, states: &[f64], valid: &mut [bool]) {
+        let dof = self.dof();
+        if dof == 0 || states.len() % dof != 0 || valid.len() != states.len() / dof {
+            valid.fill(false);
+            return;
+        }
+        for (q, v) in states.chunks_exact(dof).zip(valid.iter_mut()) {
+            *v = self.is_valid(q);
+        }
+    }
 }
 
 /// Result of checking a straight joint-space segment.

@@ -63,4 +63,11 @@ impl StateValidityChecker for CountingChecker {
         self.count.fetch_add(n as u64, Ordering::Relaxed);
         self.inner.all_valid(states)
     }
+    /// Counts every state of the batch.
+    #[inline]
+    fn validity_of_each(&self, states: &[f64], valid: &mut [bool]) {
+        let n = states.len() / self.inner.dof().max(1);
+        self.count.fetch_add(n as u64, Ordering::Relaxed);
+        self.inner.validity_of_each(states, valid)
+    }
 }

@@ -43,6 +43,12 @@ pub struct ValidityBenchmark {
     pub reference_ns_per_check: f64,
     /// `reference_ns_per_check / ns_per_check`.
     pub speedup_vs_reference: f64,
+    /// Mean ns per state of the batched check
+    /// ([`StateValidityChecker::validity_of_each`], which tests four states
+    /// per group of vector lanes) on the same states, each state's answer
+    /// reported: the throughput a planner gets when it checks many states
+    /// at once (the samples along a segment).
+    pub batch_ns_per_check: f64,
     /// Mean ns per check of the general parry2d checker
     /// ([`crate::parry_checker::ParryChecker`]) on the first states.
     pub parry_ns_per_check: f64,
@@ -130,6 +136,11 @@ pub fn validity_benchmark(
 pub fn benchmark_scene(scene: &PlanningScene, n_states: usize, seed: u64) -> ValidityBenchmark {
     let checker = scene.validity_checker();
     let (ns_per_check, valid) = time_checker(&checker, n_states, seed);
+    let (batch_ns_per_check, batch_valid) = time_batched(&checker, n_states, seed);
+    assert_eq!(
+        batch_valid, valid,
+        "the batched check disagrees with the single one"
+    );
     let fk_ns = time_fk(scene, n_states.min(1 << 20), seed);
     let (reference_ns_per_check, reference_valid) =
         time_checker(&PlainChecker::new(scene), n_states, seed);
@@ -152,6 +163,7 @@ pub fn benchmark_scene(scene: &PlanningScene, n_states: usize, seed: u64) -> Val
         seed,
         reference_ns_per_check,
         speedup_vs_reference: reference_ns_per_check / ns_per_check,
+        batch_ns_per_check,
         parry_ns_per_check,
     }
 }
@@ -186,6 +198,34 @@ pub fn time_checker(
             valid += checker.is_valid(black_box(q)) as usize;
         }
         elapsed += t.elapsed().as_secs_f64();
+        done += m;
+    }
+    (elapsed * 1e9 / n_states.max(1) as f64, valid)
+}
+
+/// Mean ns per state and the number of valid states of
+/// [`StateValidityChecker::validity_of_each`] on blocks of states drawn as
+/// in [`time_checker`] (the same states).
+pub fn time_batched(
+    checker: &dyn StateValidityChecker,
+    n_states: usize,
+    seed: u64,
+) -> (f64, usize) {
+    let bounds = checker.joint_limits().bounds().to_vec();
+    let dof = bounds.len();
+    let mut rng = SeededRng::seed_from_u64(seed);
+    let mut states = vec![0.0; BLOCK * dof];
+    let mut flags = vec![false; BLOCK];
+    let mut valid = 0usize;
+    let mut elapsed = 0.0;
+    let mut done = 0;
+    while done < n_states {
+        let m = BLOCK.min(n_states - done);
+        fill(&mut rng, &bounds, &mut states[..m * dof]);
+        let t = Instant::now();
+        checker.validity_of_each(black_box(&states[..m * dof]), &mut flags[..m]);
+        elapsed += t.elapsed().as_secs_f64();
+        valid += flags[..m].iter().filter(|&&v| v).count();
         done += m;
     }
     (elapsed * 1e9 / n_states.max(1) as f64, valid)

@@ -643,7 +643,21 @@ impl StateValidityChecker for PlanarArmChecker {
     /// where the box tests cannot separate. Each lane computes what
     /// [`Self::is_valid`] computes, so the answer is the same.
     fn all_valid(&self, states: &[f64]) -> bool {
-        self.all_valid_batched(states)
+        let mut valid = [false; 64];
+        states
+            .chunks(64 * self.links.len())
+            .all(|part| self.validity_batched(part, &mut valid, true))
+    }
+
+    /// Checks several states at once as [`Self::all_valid`] does, and
+    /// reports each one.
+    fn validity_of_each(&self, states: &[f64], valid: &mut [bool]) {
+        let n = self.links.len();
+        if states.len() % n != 0 || valid.len() != states.len() / n {
+            valid.fill(false);
+            return;
+        }
+        self.validity_batched(states, valid, false);
     }
 }
 

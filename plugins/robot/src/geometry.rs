@@ -4,7 +4,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use wide::{f64x4, CmpEq, CmpGe, CmpLe};
+use wide::{f64x4, CmpEq, CmpGe, CmpGt, CmpLe, CmpLt};
 
 // The constants are fdlibm's, digit for digit.
 #[allow(clippy::excessive_precision)]
@@ -265,6 +265,90 @@ pub fn capsule_touches_rect(a: [f64; 2], b: [f64; 2], h: [f64; 2], r: f64) -> bo
         || point_segment_dist2([-h[0], h[1]], a, b) <= r2
         || point_segment_dist2([h[0], -h[1]], a, b) <= r2
         || point_segment_dist2([-h[0], -h[1]], a, b) <= r2
+}
+
+/// [`capsules_touch`] for four segment pairs at once, one per lane: bit `l`
+/// of the result is `capsules_touch` of lane `l`, computed with the same
+/// operations in the same order. Each argument is a segment end point as
+/// `(x, y)` lanes.
+#[inline(always)]
+pub fn capsules_touch_x4(
+    a: (f64x4, f64x4),
+    b: (f64x4, f64x4),
+    c: (f64x4, f64x4),
+    d: (f64x4, f64x4),
+    contact2: f64,
+) -> i32 {
+    let e2 = f64x4::splat(contact2);
+    // Point p against the segment s0 -> s1: (near, cross), as in the lanes
+    // of `capsules_touch`.
+    let test = |p: (f64x4, f64x4), s0: (f64x4, f64x4), s1: (f64x4, f64x4)| {
+        let (ux, uy) = (s1.0 - s0.0, s1.1 - s0.1);
+        let (wx, wy) = (p.0 - s0.0, p.1 - s0.1);
+        let (vx, vy) = (p.0 - s1.0, p.1 - s1.1);
+        let dot = wx * ux + wy * uy;
+        let len2 = ux * ux + uy * uy;
+        let cross = wx * uy - wy * ux;
+        let near_start = (wx * wx + wy * wy).cmp_le(e2);
+        let near_end = (vx * vx + vy * vy).cmp_le(e2);
+        let near_inside = (cross * cross).cmp_le(e2 * len2);
+        let before = dot.cmp_le(f64x4::ZERO);
+        let after = dot.cmp_ge(len2);
+        (
+            before.blend(near_start, after.blend(near_end, near_inside)),
+            cross,
+        )
+    };
+    let (n0, o0) = test(a, c, d);
+    let (n1, o1) = test(b, c, d);
+    let (n2, o2) = test(c, a, b);
+    let (n3, o3) = test(d, a, b);
+    let zero = f64x4::ZERO;
+    let opposite =
+        |x: f64x4, y: f64x4| (x.cmp_gt(zero) & y.cmp_lt(zero)) | (x.cmp_lt(zero) & y.cmp_gt(zero));
+    (n0 | n1 | n2 | n3 | (opposite(o0, o1) & opposite(o2, o3))).move_mask()
+}
+
+/// [`capsule_touches_rect`] of four segments (one per lane, in the
+/// rectangle's frame) against the same rectangle `[-h, h]`, radius `r`: bit
+/// `l` of the result is lane `l`'s answer, with the same operations.
+#[inline(always)]
+pub fn capsule_touches_rect_x4(a: (f64x4, f64x4), b: (f64x4, f64x4), h: [f64; 2], r: f64) -> i32 {
+    let (ax, ay, bx, by) = (a.0, a.1, b.0, b.1);
+    let (hx, hy) = (f64x4::splat(h[0]), f64x4::splat(h[1]));
+    let (gx, gy) = (f64x4::splat(h[0] + r), f64x4::splat(h[1] + r));
+    let (x0, x1) = (ax.fast_min(bx), ax.fast_max(bx));
+    let (y0, y1) = (ay.fast_min(by), ay.fast_max(by));
+    let meets = |hx: f64x4, hy: f64x4| {
+        let (nx, ny) = (ay - by, bx - ax);
+        x0.cmp_le(hx)
+            & x1.cmp_ge(-hx)
+            & y0.cmp_le(hy)
+            & y1.cmp_ge(-hy)
+            & (nx * ax + ny * ay)
+                .abs()
+                .cmp_le(nx.abs() * hx + ny.abs() * hy)
+    };
+    let boxed = x0.cmp_le(gx) & x1.cmp_ge(-gx) & y0.cmp_le(gy) & y1.cmp_ge(-gy);
+    let r2 = f64x4::splat(r * r);
+    let (abx, aby) = (bx - ax, by - ay);
+    let len2 = abx * abx + aby * aby;
+    let corner = |cx: f64x4, cy: f64x4| {
+        let (apx, apy) = (cx - ax, cy - ay);
+        let t = ((apx * abx + apy * aby) / len2)
+            .fast_max(f64x4::ZERO)
+            .fast_min(f64x4::ONE);
+        let t = len2.cmp_gt(f64x4::ZERO).blend(t, f64x4::ZERO);
+        let (dx, dy) = (apx - t * abx, apy - t * aby);
+        (dx * dx + dy * dy).cmp_le(r2)
+    };
+    let touch = meets(gx, hy)
+        | meets(hx, gy)
+        | corner(hx, hy)
+        | corner(-hx, hy)
+        | corner(hx, -hy)
+        | corner(-hx, -hy);
+    (boxed & touch).move_mask()
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@
 use wide::{f64x4, CmpGe, CmpLe};
 
 use super::{LinkData, PlanarArmChecker, LANES};
-use crate::geometry::{capsule_touches_rect, capsules_touch, sin_cos_x4};
+use crate::geometry::{capsule_touches_rect_x4, capsules_touch_x4, sin_cos_x4};
 
 /// One obstacle as the batched check reads it, with the first link that
 /// can reach it.
@@ -28,74 +28,97 @@ pub(super) struct BatchObstacle {
     pub first_link: u32,
 }
 
-/// The lanes `l` of `mask` (bit `l` set), lowest first.
-#[inline(always)]
-fn lanes_of(mut mask: i32) -> impl Iterator<Item = usize> {
-    std::iter::from_fn(move || {
-        (mask != 0).then(|| {
-            let l = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            l
-        })
-    })
-}
+/// All four lanes.
+const ALL_LANES: i32 = (1 << LANES) - 1;
 
-/// Runs `collision_free_x4` on an arm of exactly `$k` links with stack
-/// scratch of the needed size; longer arms check state by state.
+/// Runs `lanes_free` on an arm of exactly `$k` links with stack scratch of
+/// the needed size; longer arms check state by state.
 macro_rules! dispatch_batch_by_links {
-    ($self:ident, $qs:ident, $n:ident, $($k:literal)*) => {
+    ($self:ident, $qs:ident, $alive:ident, $stop:ident, $n:ident, $($k:literal)*) => {
         match $n {
             $($k => {
                 let mut x = [f64x4::ZERO; $k + 1];
                 let mut y = [f64x4::ZERO; $k + 1];
-                $self.collision_free_x4($qs, &$self.links[..$k], &mut x, &mut y)
+                $self.lanes_free($qs, $alive, $stop, &$self.links[..$k], &mut x, &mut y)
             })*
-            _ => $qs.iter().all(|q| $self.collision_free_one(q)),
+            _ => {
+                let mut free = 0;
+                for (l, q) in $qs.iter().enumerate() {
+                    if $alive & (1 << l) != 0 && $self.collision_free_one(q) {
+                        free |= 1 << l;
+                    }
+                }
+                free
+            }
         }
     };
 }
 
 impl PlanarArmChecker {
-    /// [`StateValidityChecker::all_valid`] of the planar arm: the joint
-    /// limits of every state first, then the collision tests of
-    /// [`LANES`] states at a time (a last partial group repeats its last
-    /// state), stopping at the first group with an invalid state.
-    ///
-    /// [`StateValidityChecker::all_valid`]: waymaker::StateValidityChecker::all_valid
-    pub(super) fn all_valid_batched(&self, states: &[f64]) -> bool {
+    /// The validity of each of `states` (`n` values each) written to
+    /// `valid`, [`LANES`] states at a time (a last partial group repeats its
+    /// last state). With `stop_at_invalid`, stops at the first group with
+    /// an invalid state and returns `false` (the rest of `valid` is then
+    /// unspecified); otherwise returns whether all are valid.
+    pub(super) fn validity_batched(
+        &self,
+        states: &[f64],
+        valid: &mut [bool],
+        stop_at_invalid: bool,
+    ) -> bool {
         let n = self.links.len();
-        if states.len() % n != 0 {
+        if states.len() % n != 0 || valid.len() < states.len() / n {
             return false;
         }
-        for q in states.chunks_exact(n) {
-            for (&v, &(lo, hi)) in q.iter().zip(self.limits.bounds()) {
-                if !(v >= lo && v <= hi) {
-                    return false;
-                }
-            }
-        }
-        for group in states.chunks(LANES * n) {
+        let mut all = true;
+        for (group, out) in states.chunks(LANES * n).zip(valid.chunks_mut(LANES)) {
             let k = group.len() / n;
             let state = |l: usize| &group[l.min(k - 1) * n..][..n];
             let qs = [state(0), state(1), state(2), state(3)];
-            if !dispatch_batch_by_links!(self, qs, n, 1 2 3 4 5 6 7 8 9 10 11 12) {
+            let mut alive = 0;
+            for (l, q) in qs.iter().enumerate() {
+                let inside = q
+                    .iter()
+                    .zip(self.limits.bounds())
+                    .all(|(&v, &(lo, hi))| v >= lo && v <= hi);
+                alive |= i32::from(inside) << l;
+            }
+            let wanted = ALL_LANES >> (LANES - k);
+            if stop_at_invalid && alive & wanted != wanted {
                 return false;
             }
+            let stop = stop_at_invalid;
+            let free =
+                dispatch_batch_by_links!(self, qs, alive, stop, n, 1 2 3 4 5 6 7 8 9 10 11 12);
+            for (l, v) in out.iter_mut().enumerate().take(k) {
+                *v = free & (1 << l) != 0;
+            }
+            if free & wanted != wanted {
+                if stop_at_invalid {
+                    return false;
+                }
+                all = false;
+            }
         }
-        true
+        all
     }
 
-    /// Whether all four states (already inside the limits) are free, for
-    /// the arm's `links`; `x` and `y` hold `n + 1` joint positions of
-    /// scratch.
+    /// The lanes (bit mask) of the four states whose arm is free, among
+    /// those in `alive` (states inside the limits), for the arm's `links`;
+    /// `x` and `y` hold `n + 1` joint positions of scratch. With `stop`,
+    /// returns as soon as one alive lane collides.
     #[inline(always)]
-    fn collision_free_x4(
+    fn lanes_free(
         &self,
         qs: [&[f64]; LANES],
+        mut alive: i32,
+        stop: bool,
         links: &[LinkData],
         x: &mut [f64x4],
         y: &mut [f64x4],
-    ) -> bool {
+    ) -> i32 {
+        let start = alive;
+        let done = |alive: i32| alive == 0 || (stop && alive != start);
         // Forward kinematics, one state per lane.
         let mut theta = f64x4::ZERO;
         (x[0], y[0]) = (f64x4::splat(self.base[0]), f64x4::splat(self.base[1]));
@@ -107,7 +130,9 @@ impl PlanarArmChecker {
             y[i + 1] = y[i] + length * s;
         }
         // Links against obstacles: each joint is moved into the obstacle's
-        // frame once and serves the two links that meet there.
+        // frame once and serves the two links that meet there; the exact
+        // test runs, on all lanes at once, only where a lane's box test
+        // cannot separate.
         for ob in &self.batch_obstacles {
             let (cx, cy) = (f64x4::splat(ob.center[0]), f64x4::splat(ob.center[1]));
             let (cos, sin) = (f64x4::splat(ob.cos), f64x4::splat(ob.sin));
@@ -116,31 +141,26 @@ impl PlanarArmChecker {
                 (cos * dx + sin * dy, cos * dy - sin * dx)
             };
             let first = ob.first_link as usize;
-            let (mut ax, mut ay) = local(x[first], y[first]);
+            let mut a = local(x[first], y[first]);
             for (i, link) in links.iter().enumerate().skip(first) {
-                let (bx, by) = local(x[i + 1], y[i + 1]);
+                let b = local(x[i + 1], y[i + 1]);
                 let gx = f64x4::splat(ob.half[0] + link.reach);
                 let gy = f64x4::splat(ob.half[1] + link.reach);
-                let hit = ax.fast_min(bx).cmp_le(gx)
-                    & ax.fast_max(bx).cmp_ge(-gx)
-                    & ay.fast_min(by).cmp_le(gy)
-                    & ay.fast_max(by).cmp_ge(-gy);
-                let mask = hit.move_mask();
-                if mask != 0 {
-                    let (lax, lay) = (ax.to_array(), ay.to_array());
-                    let (lbx, lby) = (bx.to_array(), by.to_array());
-                    for l in lanes_of(mask) {
-                        let (a, b) = ([lax[l], lay[l]], [lbx[l], lby[l]]);
-                        if capsule_touches_rect(a, b, ob.half, link.reach) {
-                            return false;
-                        }
+                let hit = a.0.fast_min(b.0).cmp_le(gx)
+                    & a.0.fast_max(b.0).cmp_ge(-gx)
+                    & a.1.fast_min(b.1).cmp_le(gy)
+                    & a.1.fast_max(b.1).cmp_ge(-gy);
+                if hit.move_mask() & alive != 0 {
+                    alive &= !capsule_touches_rect_x4(a, b, ob.half, link.reach);
+                    if done(alive) {
+                        return alive;
                     }
                 }
-                (ax, ay) = (bx, by);
+                a = b;
             }
         }
         // Self-collision: bounding boxes grown by the contact distance,
-        // then the exact test on the lanes they cannot separate.
+        // then the exact test where they overlap.
         for (i, link) in links.iter().enumerate() {
             let (s0, s1) = link.pairs;
             if s0 == s1 {
@@ -155,22 +175,21 @@ impl PlanarArmChecker {
                     & x[j].fast_max(x[j + 1]).cmp_ge(ax0 - e)
                     & y[j].fast_min(y[j + 1]).cmp_le(ay1 + e)
                     & y[j].fast_max(y[j + 1]).cmp_ge(ay0 - e);
-                let mask = overlap.move_mask();
-                if mask == 0 {
-                    continue;
-                }
-                let point = |v: &[f64x4], w: &[f64x4], k: usize, l: usize| {
-                    [v[k].as_array_ref()[l], w[k].as_array_ref()[l]]
-                };
-                for l in lanes_of(mask) {
-                    let (c, d) = (point(x, y, j, l), point(x, y, j + 1, l));
-                    let (a, b) = (point(x, y, i, l), point(x, y, i + 1, l));
-                    if capsules_touch(c, d, a, b, pair.contact2) {
-                        return false;
+                if overlap.move_mask() & alive != 0 {
+                    let touch = capsules_touch_x4(
+                        (x[j], y[j]),
+                        (x[j + 1], y[j + 1]),
+                        (x[i], y[i]),
+                        (x[i + 1], y[i + 1]),
+                        pair.contact2,
+                    );
+                    alive &= !touch;
+                    if done(alive) {
+                        return alive;
                     }
                 }
             }
         }
-        true
+        alive
     }
 }
