@@ -166,13 +166,20 @@ fn batched_check_agrees_with_the_single_state_check() {
             let states: Vec<f64> = (0..len)
                 .flat_map(|_| random_state(&mut rng, &checker))
                 .collect();
-            let expected = states.chunks(checker.dof()).all(|q| checker.is_valid(q));
+            let each: Vec<bool> = states
+                .chunks(checker.dof())
+                .map(|q| checker.is_valid(q))
+                .collect();
+            let expected = each.iter().all(|&v| v);
             assert_eq!(
                 checker.all_valid(&states),
                 expected,
                 "{}: {states:?}",
                 scene.name
             );
+            let mut batched = vec![false; len];
+            checker.validity_of_each(&states, &mut batched);
+            assert_eq!(batched, each, "{}: {states:?}", scene.name);
             if expected {
                 valid_batches += 1;
             } else {
