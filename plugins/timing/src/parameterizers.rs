@@ -36,7 +36,7 @@ use crate::trapezoidal;
 pub struct ToppConfig {
     /// How waypoints become a curve.
     pub path_shape: PathShape,
-    /// Grid points of the program.
+    /// Grid points of the program; see [`ToppSettings::grid_points`].
     pub grid_points: usize,
     /// Relative duality-gap tolerance.
     pub tolerance: f64,
@@ -45,7 +45,7 @@ pub struct ToppConfig {
     /// Parts each program interval is split into by the refinement (1: the
     /// program's solution as is); see [`ToppSettings::refine_factor`].
     pub refine_factor: usize,
-    /// Sweeps of the refinement; see [`ToppSettings::refine_sweeps`].
+    /// Most sweeps of the refinement; see [`ToppSettings::refine_sweeps`].
     pub refine_sweeps: usize,
 }
 

@@ -51,16 +51,67 @@
 //! solved on `N` points; then every interval is split into `F` parts (the
 //! linear interpolation of the solution is feasible there: the Bernstein
 //! coefficients of a part are convex combinations of the whole interval's)
-//! and [`ToppSettings::refine_sweeps`] forward-and-backward sweeps of exact
-//! coordinate ascent raise `b` at each grid point to the largest value the
-//! constraints of its two intervals allow. `b` only ever rises, so the timing
-//! only gets faster, and every limit still holds on the continuous motion.
-//! This recovers most of the `O(Δs²)` discretisation loss of the coarse
-//! program at a small fraction of the cost of a program on `F N` points: on
-//! the benchmark paths, `N = 60, F = 4` is within 0.32 % of the 2000-point
-//! program (the program alone needs `N ≈ 190` for 0.5 %), at about a
-//! quarter of the compute time of a 220-point program. `F = 1` returns the
-//! program's solution unchanged.
+//! and forward-and-backward sweeps of exact coordinate ascent raise `b` at
+//! each point of the finer grid to the largest value that the constraints of
+//! its two intervals allow with its neighbours held, until a sweep raises no
+//! point by more than a relative `1e-5` (at most
+//! [`ToppSettings::refine_sweeps`] sweeps; a point whose neighbours did not
+//! change is not re-evaluated). `b` only ever rises, so the timing is never
+//! slower than the program's, and every limit (all of them, not only those
+//! that bound the polygon) still holds on the continuous motion: the sweep
+//! tests each constraint `n · (x_k, x_{k+1}) ≤ 1` with `n_k > 0` in the form
+//! `x_k ≤ 1/n_k − (n_{k+1}/n_k) x_{k+1}` (one with `n_k ≤ 0` only loosens as
+//! `x_k` rises), and a final check of every constraint removes rounding by a
+//! uniform scaling. `F = 1` returns the program's solution unchanged.
+//!
+//! What each part contributes, measured on the benchmark paths with the
+//! defaults: the 40-point program alone (0.74 ms, about 70 % of the
+//! compute) is 3.9 % slower than the 2000-point program (median; 5.0 % at
+//! most); the refinement on the 469-point grid (another 0.3 ms, 4 sweeps in
+//! the median) brings that to 0.06 % (0.08 % at most). The program supplies
+//! a start close to the optimum, from which the ascent converges in few
+//! sweeps, and a floor: the result is never slower than the `N`-point
+//! optimum, which the ascent alone would not guarantee (the constraints
+//! couple `b_k` and `b_{k+1}`, so coordinate ascent could in principle stall
+//! below the optimum). Smaller programs refined further are faster still
+//! (`N = 20, F = 24`: 0.59 ms) but leave the program less of the work; the
+//! default keeps the cone program the main part of the solve.
+//!
+//! **Grid size** (issue #5: within 0.5 % of TOPP-RA's durations, median
+//! compute ≤ 2.4 ms). Measured with the `topp_tradeoff` example on
+//! `shared/bench/topp_paths.json` (20 paths, 8 waypoints) and on 200 random
+//! paths of the same kind (seed 7); CPU time per path, one thread, best of 3,
+//! median over the paths, on the 2-core development machine (load ≈ 2.5, so
+//! compare rows rather than absolute figures); excess duration over the
+//! 2000-point program without refinement (gap tolerance `1e-7`; file median
+//! 19.899 s, TOPP-RA 19.93 s), median / largest over the paths:
+//!
+//! | `N` | `F` | CPU ms (file) | excess % (file) | excess % (random) |
+//! |----:|----:|----:|----:|----:|
+//! | 60 | 1 (program alone) | 1.44 | 1.72 / 2.16 | 1.72 / 2.50 |
+//! | 220 | 1 (program alone) | 5.59 | 0.26 / 0.37 | 0.25 / 0.34 |
+//! | 60 | 4 (previous default, 2 sweeps, tol `1e-4`) | 1.64 | 0.20 / 0.31 | 0.22 / 0.30 |
+//! | 30 | 12 | 0.73 | 0.11 / 0.21 | 0.12 / 0.20 |
+//! | 30 | 16 | 0.80 | 0.06 / 0.11 | 0.07 / 0.11 |
+//! | **40** | **12** (default) | **1.05** | **0.06 / 0.08** | **0.06 / 0.09** |
+//! | 18 | 24 | 0.52 | 0.08 / 0.13 | 0.09 / 0.13 |
+//! | 20 | 16 | 0.50 | 0.16 / 0.24 | 0.17 / 0.25 |
+//! | 20 | 20 | 0.54 | 0.10 / 0.16 | 0.11 / 0.16 |
+//! | 20 | 24 | 0.59 | 0.07 / 0.11 | 0.07 / 0.11 |
+//! | 20 | 32 | 0.69 | 0.03 / 0.06 | 0.04 / 0.06 |
+//!
+//! For a given compute time a small program refined on a much finer grid
+//! beats a larger program refined less: the refinement costs about 0.6 µs
+//! per fine point, the program about 15 µs per point. `N = 40, F = 12` keeps
+//! every duration within 0.09 % of the 2000-point program at about 60 % of
+//! the previous default's compute time, with the cone program doing most of
+//! the work. (Measured with `N = 20, F = 24`: on random paths with 15
+//! waypoints, more pieces on the same `N`, within 0.19 %, previous default
+//! 1.1 %; with 4 waypoints within 0.08 %; as straight segments with stops
+//! at the corners within 0.04 %. The test
+//! `default_settings_stay_within_half_a_percent_of_a_fine_program_on_random_paths`
+//! checks the defaults on such paths.) The largest dense-sampled limit
+//! ratio is `1 + 1e-14` throughout.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -71,24 +122,35 @@ use crate::curve::PathCurve;
 use crate::timed::TimedPath;
 
 /// Settings of the time-optimal parameterization.
+///
+/// The defaults (`N = 40` program points, refined on a grid `F = 12` times
+/// finer, gap tolerance `1e-3`) were chosen on the trade-off table in the
+/// [module docs](self).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ToppSettings {
-    /// Number of grid points `N` along the path (`N − 1` intervals; raised to
-    /// at least two intervals per path piece).
+    /// Number of grid points `N` of the cone program along the path (`N − 1`
+    /// intervals; raised to at least two intervals per path piece). Default
+    /// [`DEFAULT_GRID_POINTS`].
     pub grid_points: usize,
-    /// Relative duality-gap tolerance of the interior-point solver.
+    /// Relative (and absolute, on the normalised objective) duality-gap
+    /// tolerance of the interior-point solver (default `1e-3`). With the
+    /// refinement the duration hardly depends on it: `1e-4`, `1e-3` and
+    /// `1e-2` give the same benchmark durations within 0.002 % in 10, 9 and
+    /// 8 iterations (median).
     pub tolerance: f64,
     /// Iteration limit of the interior-point solver.
     pub max_iterations: u32,
     /// Each interval of the program's solution is split into this many
-    /// parts and the path speed at the new grid raised by [`refine_sweeps`]
-    /// sweeps of exact coordinate ascent (see the module docs); 1 returns
-    /// the program's solution itself.
-    ///
-    /// [`refine_sweeps`]: ToppSettings::refine_sweeps
+    /// parts `F` and the path speed at the new grid raised by exact
+    /// coordinate ascent (see the module docs); 1 returns the program's
+    /// solution itself. Default [`DEFAULT_REFINE_FACTOR`].
     pub refine_factor: usize,
-    /// Forward-and-backward sweeps of the refinement.
+    /// Most forward-and-backward sweeps of the refinement; it stops earlier
+    /// once a sweep raises no point's `b` by more than a relative `1e-5`
+    /// (with the defaults after 6 sweeps in the median, 24 at most on the
+    /// benchmark and random paths of the module docs). Default
+    /// [`DEFAULT_REFINE_SWEEPS`].
     pub refine_sweeps: usize,
 }
 
@@ -96,7 +158,7 @@ impl Default for ToppSettings {
     fn default() -> Self {
         Self {
             grid_points: DEFAULT_GRID_POINTS,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             max_iterations: 100,
             refine_factor: DEFAULT_REFINE_FACTOR,
             refine_sweeps: DEFAULT_REFINE_SWEEPS,
@@ -104,16 +166,19 @@ impl Default for ToppSettings {
     }
 }
 
-/// Default grid size of the program: with [`DEFAULT_REFINE_FACTOR`] it keeps
-/// every benchmark duration within 0.5 % of the 2000-point solution (see the
-/// crate docs).
-pub const DEFAULT_GRID_POINTS: usize = 60;
+/// Default grid size `N` of the program. With [`DEFAULT_REFINE_FACTOR`] it
+/// keeps every duration on `shared/bench/topp_paths.json` and on 200 random
+/// paths of the same kind within 0.09 % of the 2000-point program, at a
+/// median 1.05 ms per path (see the trade-off table in the module docs).
+pub const DEFAULT_GRID_POINTS: usize = 40;
 
-/// Default refinement: every interval of the program split in 4.
-pub const DEFAULT_REFINE_FACTOR: usize = 4;
+/// Default refinement `F`: every interval of the program split in 12 (a
+/// finer grid of `12 (N − 1) + 1 = 469` points).
+pub const DEFAULT_REFINE_FACTOR: usize = 12;
 
-/// Default number of refinement sweeps.
-pub const DEFAULT_REFINE_SWEEPS: usize = 2;
+/// Default most refinement sweeps (the refinement converges earlier: after
+/// 4 sweeps in the median).
+pub const DEFAULT_REFINE_SWEEPS: usize = 50;
 
 /// Figures of one solve.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -128,6 +193,8 @@ pub struct ToppStats {
     pub linear_rows_before: usize,
     /// Interior-point iterations.
     pub iterations: u32,
+    /// Sweeps the refinement made before it converged (0 without it).
+    pub refine_sweeps: usize,
     /// Factor the solution was scaled by to remove residual violations
     /// (1 when the solver met every constraint).
     pub rescale: f64,
@@ -376,7 +443,7 @@ pub fn solve(
     }
     let solver_grid_points = grid.len();
     let factor = settings.refine_factor;
-    let (grid, x) = if factor > 1 {
+    let (grid, x, sweeps_done) = if factor > 1 {
         refine(
             curve,
             limits,
@@ -389,7 +456,7 @@ pub fn solve(
             settings.refine_sweeps,
         )
     } else {
-        (grid, x)
+        (grid, x, 0)
     };
     let b: Vec<f64> = x.iter().map(|v| v * sigma).collect();
     if b.iter().any(|v| !v.is_finite()) {
@@ -403,6 +470,7 @@ pub fn solve(
         linear_rows: rows.len(),
         linear_rows_before: before,
         iterations: solver.solution.iterations,
+        refine_sweeps: sweeps_done,
         rescale,
     };
     let timed = TimedPath::new(curve.clone(), grid, b)?;
@@ -412,11 +480,13 @@ pub fn solve(
 /// Splits every interval into `factor` parts and raises the path speed at
 /// the grid points by coordinate ascent: each sweep sets every free point to
 /// the largest `x` that the exact constraints of its two intervals allow with
-/// its neighbours held (forward, then backward). Starts from the linear
-/// interpolation of `x`, which is feasible on the finer grid (the Bernstein
-/// coefficients of a part are convex combinations of the whole interval's),
-/// and only ever raises `x`, so the timing only gets faster and stays within
-/// the limits.
+/// its neighbours held (forward, then backward), until a sweep raises no
+/// point by more than [`REFINE_CONVERGED`] or `sweeps` sweeps are done.
+/// Starts from the linear interpolation of `x`, which is feasible on the
+/// finer grid (the Bernstein coefficients of a part are convex combinations
+/// of the whole interval's), and only ever raises `x`, so the timing only
+/// gets faster and stays within the limits. Returns the grid, `x` on it and
+/// the sweeps made.
 #[allow(clippy::too_many_arguments)]
 fn refine(
     curve: &PathCurve,
@@ -428,7 +498,7 @@ fn refine(
     fixed: &[bool],
     factor: usize,
     sweeps: usize,
-) -> (Vec<f64>, Vec<f64>) {
+) -> (Vec<f64>, Vec<f64>, usize) {
     let m = grid.len() - 1;
     let mf = m * factor;
     let mut fg = Vec::with_capacity(mf + 1);
@@ -474,40 +544,68 @@ fn refine(
         );
         off.push(planes.len());
     }
-    let raise = |k: usize, fx: &mut Vec<f64>| {
-        let mut hi = f64::INFINITY;
-        let mut lo = 0.0_f64;
-        if k > 0 {
-            for n in &planes[off[k - 1]..off[k]] {
-                let r = 1.0 - n[0] * fx[k - 1];
-                if n[1] > 0.0 {
-                    hi = hi.min(r / n[1]);
-                } else if n[1] < 0.0 {
-                    lo = lo.max(r / n[1]);
-                }
+    // Each constraint n · (x_k, x_{k+1}) ≤ 1 of interval k, written as an
+    // upper bound on one end given the other: x_k ≤ a − c x_{k+1} where
+    // n_0 > 0 (`to_left`), x_{k+1} ≤ a − c x_k where n_1 > 0 (`to_right`).
+    // A constraint with a coefficient ≤ 0 only loosens as that end rises,
+    // so it never limits the ascent (the start is feasible).
+    let mut to_left = Bounds::with_capacity(mf, 6 * dof * mf);
+    let mut to_right = Bounds::with_capacity(mf, 6 * dof * mf);
+    for k in 0..mf {
+        for n in &planes[off[k]..off[k + 1]] {
+            if n[0] > 0.0 {
+                let r = 1.0 / n[0];
+                to_left.push(r, n[1] * r);
             }
+            if n[1] > 0.0 {
+                let r = 1.0 / n[1];
+                to_right.push(r, n[0] * r);
+            }
+        }
+        to_left.close();
+        to_right.close();
+    }
+    // Largest x_k that the constraints of its two intervals allow with the
+    // neighbours held (never below the current, feasible, value).
+    let raise = |k: usize, fx: &[f64]| -> f64 {
+        let mut hi = f64::INFINITY;
+        if k > 0 {
+            hi = hi.min(to_right.min_at(k - 1, fx[k - 1]));
         }
         if k < mf {
-            for n in &planes[off[k]..off[k + 1]] {
-                let r = 1.0 - n[1] * fx[k + 1];
-                if n[0] > 0.0 {
-                    hi = hi.min(r / n[0]);
-                } else if n[0] < 0.0 {
-                    lo = lo.max(r / n[0]);
-                }
-            }
+            hi = hi.min(to_left.min_at(k, fx[k + 1]));
         }
-        if hi.is_finite() && hi >= lo && hi > fx[k] {
-            fx[k] = hi;
+        if hi.is_finite() && hi > fx[k] {
+            hi
+        } else {
+            fx[k]
         }
     };
     let free: Vec<usize> = (1..mf).filter(|&k| !ffixed[k]).collect();
-    for _ in 0..sweeps {
-        for &k in &free {
-            raise(k, &mut fx);
+    // A point's largest value depends only on its neighbours: one whose
+    // neighbours did not change since its last raise is skipped (the same
+    // result, fewer evaluations).
+    let mut stale = vec![true; mf + 1];
+    let mut done = 0;
+    while done < sweeps {
+        done += 1;
+        // Largest relative rise of this sweep: stop once it is negligible.
+        let mut rise = 0.0_f64;
+        for &k in free.iter().chain(free.iter().rev()) {
+            if !stale[k] {
+                continue;
+            }
+            stale[k] = false;
+            let v = raise(k, &fx);
+            if v > fx[k] {
+                rise = rise.max((v - fx[k]) / v);
+                fx[k] = v;
+                stale[k - 1] = true;
+                stale[k + 1] = true;
+            }
         }
-        for &k in free.iter().rev() {
-            raise(k, &mut fx);
+        if rise <= REFINE_CONVERGED {
+            break;
         }
     }
     // Remove rounding: every constraint holds exactly after this scaling.
@@ -522,7 +620,59 @@ fn refine(
             *v /= worst;
         }
     }
-    (fg, fx)
+    (fg, fx, done)
+}
+
+/// Per interval, a list of linear upper bounds `a − c t` on one end of the
+/// interval as a function `t` of the other, stored flat and padded to whole
+/// lanes so that [`Bounds::min_at`] vectorizes.
+struct Bounds {
+    a: Vec<f64>,
+    c: Vec<f64>,
+    offsets: Vec<usize>,
+}
+
+/// Lane width of [`Bounds`].
+const LANES: usize = 4;
+
+impl Bounds {
+    fn with_capacity(intervals: usize, bounds: usize) -> Self {
+        let mut offsets = Vec::with_capacity(intervals + 1);
+        offsets.push(0);
+        Self {
+            a: Vec::with_capacity(bounds + LANES * intervals),
+            c: Vec::with_capacity(bounds + LANES * intervals),
+            offsets,
+        }
+    }
+
+    fn push(&mut self, a: f64, c: f64) {
+        self.a.push(a);
+        self.c.push(c);
+    }
+
+    /// Ends the current interval's list (padded with bounds that never bind).
+    fn close(&mut self) {
+        while self.a.len() % LANES != 0 {
+            self.push(f64::INFINITY, 0.0);
+        }
+        self.offsets.push(self.a.len());
+    }
+
+    /// The tightest bound of interval `k` at `t` (∞ if it has none).
+    fn min_at(&self, k: usize, t: f64) -> f64 {
+        let r = self.offsets[k]..self.offsets[k + 1];
+        let mut lanes = [f64::INFINITY; LANES];
+        for (a, c) in self.a[r.clone()]
+            .chunks_exact(LANES)
+            .zip(self.c[r].chunks_exact(LANES))
+        {
+            for l in 0..LANES {
+                lanes[l] = lanes[l].min(a[l] - c[l] * t);
+            }
+        }
+        lanes.iter().copied().fold(f64::INFINITY, f64::min)
+    }
 }
 
 /// Scratch buffers for curve evaluation.
@@ -832,6 +982,10 @@ fn csc_from_entries(m: usize, n: usize, entries: &[(usize, usize, f64)]) -> CscM
     }
     CscMatrix::new(m, n, colptr, rowval, nzval)
 }
+
+/// The refinement stops once a sweep raises no grid point's `b` by more than
+/// this fraction (well below the duration's discretisation error).
+const REFINE_CONVERGED: f64 = 1e-5;
 
 /// Relative slack up to which a chain of polygon edges is replaced by its
 /// chord ([`Polygon::supporting_rows`]): at most 0.1 % of `b` at the cut-off

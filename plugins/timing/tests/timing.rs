@@ -183,6 +183,65 @@ fn refinement_is_faster_than_the_program_and_keeps_the_limits_on_dense_samples()
     );
     let (rv, ra) = refined.max_limit_ratios_dense(&limits, 16);
     assert!(rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-9, "{rv} {ra}");
+    // The refinement only raises b: at every point of the finer grid it is at
+    // least the linear interpolation of the program's solution.
+    let (g, b) = (plain.grid(), plain.path_speed_squared());
+    let (gf, bf) = (refined.grid(), refined.path_speed_squared());
+    let mut raised = 0;
+    for (i, (&s, &v)) in gf.iter().zip(bf).enumerate() {
+        let k = (i / 4).min(g.len() - 2);
+        let l = (s - g[k]) / (g[k + 1] - g[k]);
+        let start = (1.0 - l) * b[k] + l * b[k + 1];
+        // (up to the final rescaling that removes rounding: 1e-12)
+        assert!(v >= start * (1.0 - 1e-12), "point {i}: {v} < {start}");
+        raised += usize::from(v > start * (1.0 + 1e-6));
+    }
+    assert!(raised > gf.len() / 2, "only {raised} points raised");
+}
+
+/// Random paths of the benchmark's kind: 8 waypoints of 4 joints, uniform
+/// in the range of `shared/bench/topp_paths.json`.
+fn random_paths(count: usize, waypoints: usize, seed: u64) -> Vec<Vec<Vec<f64>>> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            (0..waypoints)
+                .map(|_| (0..4).map(|_| rng.random_range(-1.9..1.9)).collect())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn default_settings_stay_within_half_a_percent_of_a_fine_program_on_random_paths() {
+    let limits = limits4();
+    let fine = ToppSettings {
+        grid_points: 1500,
+        refine_factor: 1,
+        tolerance: 1e-7,
+        ..ToppSettings::default()
+    };
+    // 8 waypoints as in the benchmark, and 15: more pieces on the same
+    // number of program points.
+    for (count, waypoints, seed) in [(8, 8, 11), (3, 15, 12)] {
+        for w in random_paths(count, waypoints, seed) {
+            let curve = PathCurve::not_a_knot(&w).unwrap();
+            let (timed, _) = topp::solve(&curve, &limits, &ToppSettings::default()).unwrap();
+            let (reference, _) = topp::solve(&curve, &limits, &fine).unwrap();
+            let excess = timed.duration() / reference.duration() - 1.0;
+            // Measured up to 0.21 % (see the topp module docs).
+            assert!(
+                excess < 0.005,
+                "{waypoints} waypoints: {} vs {} ({excess})",
+                timed.duration(),
+                reference.duration()
+            );
+            let (rv, ra) = timed.max_limit_ratios_dense(&limits, 16);
+            assert!(rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-9, "{rv} {ra}");
+            assert!(rv.max(ra) > 0.999, "{rv} {ra}");
+        }
+    }
 }
 
 #[test]
