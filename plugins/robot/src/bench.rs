@@ -183,33 +183,36 @@ pub fn time_checker(
     n_states: usize,
     seed: u64,
 ) -> (f64, usize) {
-    let bounds = checker.joint_limits().bounds().to_vec();
-    let dof = bounds.len();
-    let mut rng = SeededRng::seed_from_u64(seed);
-    let mut states = vec![0.0; BLOCK * dof];
-    let mut valid = 0usize;
-    let mut elapsed = 0.0;
-    let mut done = 0;
-    while done < n_states {
-        let m = BLOCK.min(n_states - done);
-        fill(&mut rng, &bounds, &mut states[..m * dof]);
-        let t = Instant::now();
-        for q in states[..m * dof].chunks_exact(dof) {
-            valid += checker.is_valid(black_box(q)) as usize;
-        }
-        elapsed += t.elapsed().as_secs_f64();
-        done += m;
-    }
-    (elapsed * 1e9 / n_states.max(1) as f64, valid)
+    time_blocks(checker, n_states, seed, |states, _| {
+        states
+            .chunks_exact(checker.dof())
+            .filter(|q| checker.is_valid(black_box(q)))
+            .count()
+    })
 }
 
 /// Mean ns per state and the number of valid states of
-/// [`StateValidityChecker::validity_of_each`] on blocks of states drawn as
-/// in [`time_checker`] (the same states).
+/// [`StateValidityChecker::validity_of_each`] on the states of
+/// [`time_checker`] (same seed, same states).
 pub fn time_batched(
     checker: &dyn StateValidityChecker,
     n_states: usize,
     seed: u64,
+) -> (f64, usize) {
+    time_blocks(checker, n_states, seed, |states, flags| {
+        checker.validity_of_each(black_box(states), flags);
+        flags.iter().filter(|&&v| v).count()
+    })
+}
+
+/// Draws `n_states` uniform random states in blocks and times `check` on
+/// each block (state generation excluded); `check` gets the block and a
+/// flag per state, and returns the number of valid states.
+fn time_blocks(
+    checker: &dyn StateValidityChecker,
+    n_states: usize,
+    seed: u64,
+    mut check: impl FnMut(&[f64], &mut [bool]) -> usize,
 ) -> (f64, usize) {
     let bounds = checker.joint_limits().bounds().to_vec();
     let dof = bounds.len();
@@ -223,9 +226,8 @@ pub fn time_batched(
         let m = BLOCK.min(n_states - done);
         fill(&mut rng, &bounds, &mut states[..m * dof]);
         let t = Instant::now();
-        checker.validity_of_each(black_box(&states[..m * dof]), &mut flags[..m]);
+        valid += check(&states[..m * dof], &mut flags[..m]);
         elapsed += t.elapsed().as_secs_f64();
-        valid += flags[..m].iter().filter(|&&v| v).count();
         done += m;
     }
     (elapsed * 1e9 / n_states.max(1) as f64, valid)

@@ -179,25 +179,19 @@ pub fn segment_segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2])
 #[inline(always)]
 pub fn capsules_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2], contact2: f64) -> bool {
     // Lane k tests point p_k against the segment s0_k -> s1_k.
-    let px = f64x4::from([a[0], b[0], c[0], d[0]]);
-    let py = f64x4::from([a[1], b[1], c[1], d[1]]);
-    let s0x = f64x4::from([c[0], c[0], a[0], a[0]]);
-    let s0y = f64x4::from([c[1], c[1], a[1], a[1]]);
-    let s1x = f64x4::from([d[0], d[0], b[0], b[0]]);
-    let s1y = f64x4::from([d[1], d[1], b[1], b[1]]);
-    let (ux, uy) = (s1x - s0x, s1y - s0y);
-    let (wx, wy) = (px - s0x, py - s0y);
-    let (vx, vy) = (px - s1x, py - s1y);
-    let e2 = f64x4::splat(contact2);
-    let dot = wx * ux + wy * uy;
-    let len2 = ux * ux + uy * uy;
-    let cross = wx * uy - wy * ux;
-    let near_start = (wx * wx + wy * wy).cmp_le(e2);
-    let near_end = (vx * vx + vy * vy).cmp_le(e2);
-    let near_inside = (cross * cross).cmp_le(e2 * len2);
-    let before = dot.cmp_le(f64x4::ZERO);
-    let after = dot.cmp_ge(len2);
-    let near = before.blend(near_start, after.blend(near_end, near_inside));
+    let p = (
+        f64x4::from([a[0], b[0], c[0], d[0]]),
+        f64x4::from([a[1], b[1], c[1], d[1]]),
+    );
+    let s0 = (
+        f64x4::from([c[0], c[0], a[0], a[0]]),
+        f64x4::from([c[1], c[1], a[1], a[1]]),
+    );
+    let s1 = (
+        f64x4::from([d[0], d[0], b[0], b[0]]),
+        f64x4::from([d[1], d[1], b[1], b[1]]),
+    );
+    let (near, cross) = point_near_segment_x4(p, s0, s1, f64x4::splat(contact2));
     if near.any() {
         return true;
     }
@@ -267,6 +261,35 @@ pub fn capsule_touches_rect(a: [f64; 2], b: [f64; 2], h: [f64; 2], r: f64) -> bo
         || point_segment_dist2([-h[0], -h[1]], a, b) <= r2
 }
 
+/// Per lane, whether point `p` is within `sqrt(e2)` of the segment
+/// `s0 -> s1` (within it of the nearer end, or projecting inside the
+/// segment with `cross² <= e2 len²`), and the cross product `(p - s0) ×
+/// (s1 - s0)`: the lane test of [`capsules_touch`] and
+/// [`capsules_touch_x4`].
+#[inline(always)]
+fn point_near_segment_x4(
+    p: (f64x4, f64x4),
+    s0: (f64x4, f64x4),
+    s1: (f64x4, f64x4),
+    e2: f64x4,
+) -> (f64x4, f64x4) {
+    let (ux, uy) = (s1.0 - s0.0, s1.1 - s0.1);
+    let (wx, wy) = (p.0 - s0.0, p.1 - s0.1);
+    let (vx, vy) = (p.0 - s1.0, p.1 - s1.1);
+    let dot = wx * ux + wy * uy;
+    let len2 = ux * ux + uy * uy;
+    let cross = wx * uy - wy * ux;
+    let near_start = (wx * wx + wy * wy).cmp_le(e2);
+    let near_end = (vx * vx + vy * vy).cmp_le(e2);
+    let near_inside = (cross * cross).cmp_le(e2 * len2);
+    let before = dot.cmp_le(f64x4::ZERO);
+    let after = dot.cmp_ge(len2);
+    (
+        before.blend(near_start, after.blend(near_end, near_inside)),
+        cross,
+    )
+}
+
 /// [`capsules_touch`] for four segment pairs at once, one per lane: bit `l`
 /// of the result is `capsules_touch` of lane `l`, computed with the same
 /// operations in the same order. Each argument is a segment end point as
@@ -280,25 +303,7 @@ pub fn capsules_touch_x4(
     contact2: f64,
 ) -> i32 {
     let e2 = f64x4::splat(contact2);
-    // Point p against the segment s0 -> s1: (near, cross), as in the lanes
-    // of `capsules_touch`.
-    let test = |p: (f64x4, f64x4), s0: (f64x4, f64x4), s1: (f64x4, f64x4)| {
-        let (ux, uy) = (s1.0 - s0.0, s1.1 - s0.1);
-        let (wx, wy) = (p.0 - s0.0, p.1 - s0.1);
-        let (vx, vy) = (p.0 - s1.0, p.1 - s1.1);
-        let dot = wx * ux + wy * uy;
-        let len2 = ux * ux + uy * uy;
-        let cross = wx * uy - wy * ux;
-        let near_start = (wx * wx + wy * wy).cmp_le(e2);
-        let near_end = (vx * vx + vy * vy).cmp_le(e2);
-        let near_inside = (cross * cross).cmp_le(e2 * len2);
-        let before = dot.cmp_le(f64x4::ZERO);
-        let after = dot.cmp_ge(len2);
-        (
-            before.blend(near_start, after.blend(near_end, near_inside)),
-            cross,
-        )
-    };
+    let test = |p, s0, s1| point_near_segment_x4(p, s0, s1, e2);
     let (n0, o0) = test(a, c, d);
     let (n1, o1) = test(b, c, d);
     let (n2, o2) = test(c, a, b);
