@@ -549,37 +549,59 @@ impl PlanarArmChecker {
         false
     }
 
-    /// Orders the steps so that the ones that find a contact most often
-    /// come first: the check stops at the first contact, so on a colliding
-    /// state it then does less work. The rates are counted on
-    /// [`ORDER_SAMPLES`] uniform random states within the joint limits,
-    /// the distribution sampling planners draw from, with a fixed seed (the
-    /// same scene always gives the same order). Which steps run never
-    /// depends on the order, only how soon a colliding state is rejected.
+    /// Orders the steps so that a colliding state is rejected as early as
+    /// possible: greedily, the next step is the one that finds a contact
+    /// in the most sample states no earlier step has rejected (the check
+    /// stops at the first contact). The samples are [`ORDER_SAMPLES`]
+    /// uniform random states within the joint limits, the distribution
+    /// sampling planners draw from, with a fixed seed (the same scene always
+    /// gives the same order). Which steps run on a valid state never
+    /// depends on the order, only how soon a colliding one is rejected.
     fn order_steps_by_rejections(&mut self) {
         use rand::{Rng, SeedableRng};
         let n = self.links.len();
-        let samples = ORDER_SAMPLES
-            .min(4_000_000 / self.order.len().max(1))
-            .max(64);
+        let steps = self.order.len();
+        let samples = ORDER_SAMPLES.min(4_000_000 / steps.max(1)).max(64);
         let mut rng = waymaker::SeededRng::seed_from_u64(0x5eed_0bde);
         let mut q = vec![0.0; n];
         let mut points = vec![[0.0; 2]; n + 1];
-        let mut hits = vec![0u32; self.order.len()];
-        for _ in 0..samples {
+        // hits[sample * steps + k]: step k finds a contact in the sample.
+        let mut hits = vec![false; samples * steps];
+        for row in hits.chunks_exact_mut(steps.max(1)) {
             for (x, &(lo, hi)) in q.iter_mut().zip(self.limits.bounds()) {
                 *x = rng.random_range(lo..=hi);
             }
             self.joint_positions_into(&q, &mut points);
-            for (h, &step) in hits.iter_mut().zip(&self.order) {
-                *h += u32::from(self.step_touches(step, &self.links, &points));
+            for (h, &step) in row.iter_mut().zip(&self.order) {
+                *h = self.step_touches(step, &self.links, &points);
             }
         }
-        let mut ranked: Vec<(u32, Step)> =
-            hits.into_iter().zip(self.order.iter().copied()).collect();
-        // Stable: equally useful steps keep the link order.
-        ranked.sort_by_key(|&(h, _)| std::cmp::Reverse(h));
-        self.order = ranked.into_iter().map(|(_, step)| step).collect();
+        let mut alive = vec![true; samples];
+        let mut left: Vec<usize> = (0..steps).collect();
+        let mut order = Vec::with_capacity(steps);
+        while !left.is_empty() {
+            let count = |k: usize| {
+                (0..samples)
+                    .filter(|&s| alive[s] && hits[s * steps + k])
+                    .count()
+            };
+            // The most rejections among the states still alive; ties (and
+            // steps that reject none) keep the link order.
+            let (pos, _) = left.iter().enumerate().fold((0, 0), |best, (pos, &k)| {
+                let c = count(k);
+                if c > best.1 {
+                    (pos, c)
+                } else {
+                    best
+                }
+            });
+            let k = left.remove(pos);
+            for (s, a) in alive.iter_mut().enumerate() {
+                *a &= !hits[s * steps + k];
+            }
+            order.push(self.order[k]);
+        }
+        self.order = order;
     }
 }
 
