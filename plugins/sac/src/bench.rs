@@ -10,7 +10,9 @@
 //! update (2 per multiply-add):
 //! actor forward on `2B` rows (`s` and `s'`), target critics on `B`, twin
 //! critics on `2B` (`(s, a)` and `(s, a~)`), critic weight gradients on `B`
-//! and input gradients on `2B` rows, actor weight and input gradients on `B`.
+//! rows and input gradients on `B` rows per critic plus `B` rows in all for
+//! the actor loss (each `(s, a~)` row goes back through its smaller critic
+//! only), actor weight and input gradients on `B`.
 
 use std::time::Instant;
 
@@ -109,8 +111,9 @@ pub fn flops_per_update(
         + critics // target
         + 2.0 * critics // (s, a) and (s, a~)
         + critics // critic weight gradients
-        + 2.0 * input_grad(&c, 2) // critic input gradients, both halves
-        + 2.0 * batch as f64 * (action_dim * c[1] * 2) as f64 // d a~ through layer 1
+        + input_grad(&c, 2) // critic input gradients, (s, a) rows
+        + input_grad(&c, 1) // and (s, a~) rows, through the smaller critic
+        + 2.0 * batch as f64 * (action_dim * c[1]) as f64 // d a~ through layer 1
         + actor // actor weight gradients
         + input_grad(&a, 1); // actor input gradients
                              // SB3: the same forwards, full weight and input gradients through the

@@ -26,10 +26,11 @@
 //!
 //! Speed comes from hand-written forward and backward passes over weights
 //! that live in one flat buffer (every gradient is tested against libtorch
-//! autograd, see [`Sac::gradient_check`] and [`reference`]): the twin critics are one batched matmul per
-//! layer, the actor runs once on `[s; s']`, the critics once on `[(s, a);
-//! (s, a~)]`, no critic weight gradient is computed for the actor loss, and
-//! one fused Adam step covers every parameter.
+//! autograd, see [`Sac::gradient_check`] and [`reference`]): the actor runs
+//! once on `[s; s']`, each critic once on `[(s, a); (s, a~)]`, no critic
+//! weight gradient is computed for the actor loss, the actor-loss gradient
+//! goes back only through the smaller critic of each row, activations live
+//! in preallocated buffers, and one fused Adam step covers every parameter.
 //!
 //! ```no_run
 //! use waymaker::{Agent, AgentConfig};

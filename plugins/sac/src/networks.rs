@@ -4,13 +4,15 @@
 //! Writing the backward pass by hand (instead of libtorch autograd) is what
 //! makes the update fast: it computes exactly the gradients SAC needs and no
 //! others (no critic weight gradients from the actor loss, no backward pass
-//! through the next-state actor forward), runs the twin critics as one
-//! batched matmul per layer, and writes every gradient straight into a flat
-//! gradient buffer that one fused Adam step consumes. `tests/gradients.rs`
-//! checks every gradient against libtorch autograd.
+//! through the next-state actor forward, and through each critic only the
+//! actor-loss rows where it is the smaller one), writes every activation and
+//! gradient into preallocated buffers ([`Activations`]), and writes every
+//! parameter gradient straight into a flat gradient buffer that one fused
+//! Adam step consumes. `tests/gradients.rs` checks every gradient against
+//! libtorch autograd.
 
 use rand::Rng;
-use tch::{Kind, Tensor};
+use tch::{Device, Kind, Tensor};
 
 use waymaker::SeededRng;
 
@@ -22,6 +24,18 @@ use waymaker::SeededRng;
 pub(crate) struct Linear {
     pub w: Tensor,
     pub b: Tensor,
+}
+
+/// The layers of copy `c` (critic 0 or 1) of stacked layers from
+/// [`layer_views`], as single-network views: `w` `[in, out]`, `b` `[out]`.
+pub(crate) fn select(layers: &[Linear], c: i64) -> Vec<Linear> {
+    layers
+        .iter()
+        .map(|l| Linear {
+            w: l.w.get(c),
+            b: l.b.get(c).view([-1]),
+        })
+        .collect()
 }
 
 /// Layer widths of the actor: observation, hidden..., `2 * action_dim`
@@ -92,111 +106,114 @@ pub(crate) fn init_mlp(rng: &mut SeededRng, dims: &[usize], copies: usize, out: 
     }
 }
 
-/// Activations kept by a forward pass for the backward pass: the input of
-/// every layer (`inputs[0]` is the network input, `inputs[k]` the ReLU output
-/// of hidden layer `k`) and the output.
-pub(crate) struct Cache {
+/// Preallocated activations of one network for a fixed number of rows:
+/// the input of every layer (`inputs[0]` is the network input, `inputs[k]`
+/// the ReLU output of hidden layer `k`) and the output. A forward pass writes
+/// into these buffers, so that an update allocates no large tensor.
+pub(crate) struct Activations {
     pub inputs: Vec<Tensor>,
     pub out: Tensor,
 }
 
-/// Actor MLP forward for `x` `[n, obs]`; returns `[n, 2 * action_dim]`.
-pub(crate) fn actor_forward(layers: &[Linear], x: &Tensor) -> Cache {
-    let mut inputs = Vec::with_capacity(layers.len());
-    let mut h = x.shallow_clone();
-    let last = layers.len() - 1;
-    for (k, l) in layers.iter().enumerate() {
-        let next = if k < last {
+impl Activations {
+    /// Buffers for an MLP with widths `dims` on the rows of `input`
+    /// (`[rows, dims[0]]`, which the caller fills; it may be shared by
+    /// several networks, e.g. the twin critics).
+    pub fn new(input: &Tensor, dims: &[usize]) -> Self {
+        let rows = input.size()[0];
+        let options = (input.kind(), input.device());
+        let mut inputs = vec![input.shallow_clone()];
+        for &h in &dims[1..dims.len() - 1] {
+            inputs.push(Tensor::empty([rows, h as i64], options));
+        }
+        let out = Tensor::empty([rows, dims[dims.len() - 1] as i64], options);
+        Self { inputs, out }
+    }
+
+    /// MLP forward pass of `layers` on `inputs[0]`, ReLU between layers.
+    pub fn forward(&mut self, layers: &[Linear]) {
+        let last = layers.len() - 1;
+        for (k, l) in layers.iter().enumerate() {
             // (tch 0.27's `internal_addmm_activation` passes `use_gelu` as
-            // `beta` and drops the bias, so it cannot be used here.)
-            let mut z = l.b.addmm(&h, &l.w);
-            let _ = z.relu_();
-            z
-        } else {
-            l.b.addmm(&h, &l.w)
-        };
-        inputs.push(h);
-        h = next;
-    }
-    Cache { inputs, out: h }
-}
-
-/// Twin-critic forward for `x` `[n, obs + action]`; `out` is `[2, n, 1]`
-/// (critic 0 and critic 1).
-pub(crate) fn critic_forward(layers: &[Linear], x: &Tensor) -> Cache {
-    let n = x.size()[0];
-    let mut inputs = Vec::with_capacity(layers.len());
-    let mut h = x
-        .unsqueeze(0)
-        .expand([2, n, x.size()[1]], false)
-        .contiguous();
-    let last = layers.len() - 1;
-    for (k, l) in layers.iter().enumerate() {
-        let mut next = l.b.baddbmm(&h, &l.w, 1.0, 1.0);
-        if k < last {
-            let _ = next.relu_();
+            // `beta` and drops the bias, so ReLU is a separate in-place op.)
+            if k < last {
+                let _ = l.b.addmm_out(&self.inputs[k + 1], &self.inputs[k], &l.w);
+                let _ = self.inputs[k + 1].relu_();
+            } else {
+                let _ = l.b.addmm_out(&self.out, &self.inputs[k], &l.w);
+            }
         }
-        inputs.push(h);
-        h = next;
     }
-    Cache { inputs, out: h }
-}
 
-/// Actor backward for the first `rows` rows of a forward pass: writes the
-/// weight and bias gradients of `dout` (`[rows, 2 * action_dim]`) into
-/// `grads`.
-pub(crate) fn actor_backward(
-    layers: &[Linear],
-    grads: &[Linear],
-    cache: &Cache,
-    dout: &Tensor,
-    rows: i64,
-) {
-    let mut dz = dout.shallow_clone();
-    for k in (0..layers.len()).rev() {
-        let x = cache.inputs[k].narrow(0, 0, rows);
-        let _ = x.tr().mm_out(&grads[k].w, &dz);
-        let _ = dz.sum_intlist_out(&grads[k].b, [0i64].as_slice(), false, Kind::Float);
-        if k > 0 {
-            let dx = dz.mm(&layers[k].w.tr());
-            dz = x.threshold_backward(&dx, 0.0);
+    /// Keeps, of the rows from `start` on, only those at `start + rows[j]`
+    /// (`rows` ascending), moved to `start + j` in every hidden layer's
+    /// buffer, so that a backward pass over the first `start + rows.len()`
+    /// rows skips the others. The input and output buffers are unchanged.
+    pub fn keep_rows(&mut self, start: i64, rows: &Tensor) {
+        let n = rows.size()[0];
+        for h in &mut self.inputs[1..] {
+            let tail = h.narrow(0, start, h.size()[0] - start);
+            let kept = tail.index_select(0, rows);
+            h.narrow(0, start, n).copy_(&kept);
         }
     }
 }
 
-/// Twin-critic backward for a forward pass over `2 * rows` rows: the first
-/// `rows` rows are replay-buffer pairs `(s, a)` (their critic loss gives
-/// weight gradients, written into `grads`), the last `rows` rows are
-/// `(s, a~pi)` (the actor loss: only the gradient with respect to the action
-/// columns is needed, and returned summed over both critics, `[rows,
-/// action_dim]`). `dq` is `[2, 2 rows, 1]`.
-pub(crate) fn critic_backward(
+/// The output of `layers` for `x` `[n, dims[0]]` in freshly allocated
+/// buffers (acting, diagnostics).
+pub(crate) fn forward(layers: &[Linear], x: &Tensor) -> Tensor {
+    let mut dims: Vec<usize> = layers.iter().map(|l| l.w.size()[0] as usize).collect();
+    dims.push(layers[layers.len() - 1].w.size()[1] as usize);
+    let mut acts = Activations::new(x, &dims);
+    acts.forward(layers);
+    acts.out
+}
+
+/// One `[rows, width]` buffer per hidden layer of an MLP with widths `dims`,
+/// for the gradients that [`backward`] propagates.
+pub(crate) fn backward_buffers(dims: &[usize], rows: i64, device: Device) -> Vec<Tensor> {
+    dims[1..dims.len() - 1]
+        .iter()
+        .map(|&h| Tensor::empty([rows, h as i64], (Kind::Float, device)))
+        .collect()
+}
+
+/// Backpropagates `d_out`, the gradient with respect to the output of the
+/// first `rows` rows of the forward pass `acts`, through `layers`: writes
+/// the weight and bias gradients of the first `weight_rows` of those rows
+/// into `grads` and returns the gradient with respect to the first layer's
+/// pre-activation, `[rows, dims[1]]` (a view of `buffers[0]`, see
+/// [`backward_buffers`]); the gradient with respect to the network input is
+/// left to the caller, who needs at most a few of its columns.
+pub(crate) fn backward(
     layers: &[Linear],
     grads: &[Linear],
-    cache: &Cache,
-    dq: &Tensor,
+    acts: &Activations,
+    d_out: &Tensor,
+    buffers: &[Tensor],
     rows: i64,
-    obs_dim: i64,
-    action_dim: i64,
+    weight_rows: i64,
 ) -> Tensor {
-    let mut dz = dq.shallow_clone();
+    let mut dz = d_out.shallow_clone();
     for k in (0..layers.len()).rev() {
-        let x = &cache.inputs[k];
-        let dz_data = dz.narrow(1, 0, rows);
+        let x = &acts.inputs[k];
+        let dz_weight_rows = dz.narrow(0, 0, weight_rows);
         let _ = x
-            .narrow(1, 0, rows)
-            .transpose(1, 2)
-            .bmm_out(&grads[k].w, &dz_data);
-        let _ = dz_data.sum_intlist_out(&grads[k].b, [1i64].as_slice(), true, Kind::Float);
+            .narrow(0, 0, weight_rows)
+            .tr()
+            .mm_out(&grads[k].w, &dz_weight_rows);
+        let _ = dz_weight_rows.sum_intlist_out(&grads[k].b, [0i64].as_slice(), false, Kind::Float);
         if k > 0 {
-            let dx = dz.bmm(&layers[k].w.transpose(1, 2));
-            dz = x.threshold_backward(&dx, 0.0);
+            // through layer k, then through the ReLU of layer k - 1 (in place)
+            let next = buffers[k - 1].narrow(0, 0, rows);
+            let _ = dz.mm_out(&next, &layers[k].w.tr());
+            let _ = x
+                .narrow(0, 0, rows)
+                .threshold_backward_grad_input(&next, &next, 0.0);
+            dz = next;
         }
     }
-    let w_action = layers[0].w.narrow(1, obs_dim, action_dim);
-    dz.narrow(1, rows, rows)
-        .bmm(&w_action.transpose(1, 2))
-        .sum_dim_intlist([0i64].as_slice(), false, Kind::Float)
+    dz
 }
 
 /// Multiply-add FLOPs (2 per MAC) of one forward pass over `rows` rows.

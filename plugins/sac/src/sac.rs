@@ -9,7 +9,7 @@ use tch::{Device, Kind, Tensor};
 use waymaker::{Agent, Error, Metrics, Result, SeededRng, Transition};
 
 use crate::adam::{FlatAdam, Group};
-use crate::networks::{self, Cache, Linear};
+use crate::networks::{self, Activations, Linear};
 use crate::replay_buffer::ReplayBuffer;
 use crate::squashed_gaussian::{self, Squashed};
 use crate::SacConfig;
@@ -31,6 +31,43 @@ pub struct SacCounters {
 pub(crate) struct Minibatch {
     pub rows: Tensor,
     pub noise: Tensor,
+}
+
+/// Preallocated buffers of one update for the configured batch size `B`,
+/// so that an update allocates no large tensor (on the CPU, freeing and
+/// re-faulting large activations cost more than the elementwise work).
+struct Workspace {
+    /// The actor on `[s; s']` (`2B` rows).
+    actor: Activations,
+    /// Critic 0 and critic 1 on `[(s, a); (s, a~)]` (`2B` rows, one input).
+    critics: [Activations; 2],
+    /// Target critics 0 and 1 on `(s', a')` (`B` rows, one input).
+    targets: [Activations; 2],
+    /// Backward-pass buffers of the actor (`B` rows) and of a critic (`2B`
+    /// rows, used by one critic after the other).
+    actor_backward: Vec<Tensor>,
+    critic_backward: Vec<Tensor>,
+    /// `dJ_pi / d a~` summed over both critics, `[B, action_dim]`.
+    d_action: Tensor,
+}
+
+impl Workspace {
+    fn new(actor_dims: &[usize], critic_dims: &[usize], batch: usize, device: Device) -> Self {
+        let b = batch as i64;
+        let empty =
+            |rows: i64, cols: usize| Tensor::empty([rows, cols as i64], (Kind::Float, device));
+        let actor_input = empty(2 * b, actor_dims[0]);
+        let critic_input = empty(2 * b, critic_dims[0]);
+        let target_input = empty(b, critic_dims[0]);
+        Self {
+            actor: Activations::new(&actor_input, actor_dims),
+            critics: [0, 1].map(|_| Activations::new(&critic_input, critic_dims)),
+            targets: [0, 1].map(|_| Activations::new(&target_input, critic_dims)),
+            actor_backward: networks::backward_buffers(actor_dims, b, device),
+            critic_backward: networks::backward_buffers(critic_dims, 2 * b, device),
+            d_action: empty(b, *actor_dims.last().expect("actor output") / 2),
+        }
+    }
 }
 
 /// Scalars of one update, as tensors (read back only when asked for).
@@ -60,19 +97,24 @@ pub struct Sac {
     /// Target critics, laid out as the critic part of `params`.
     pub(crate) target: Tensor,
     pub(crate) adam: FlatAdam,
+    /// The twin critics' layers, stacked (`w` `[2, in, out]`).
     pub(crate) critic: Vec<Linear>,
+    /// Critic 0 and critic 1, and their gradients, as single networks.
+    critics: [Vec<Linear>; 2],
+    critic_grads: [Vec<Linear>; 2],
     pub(crate) actor: Vec<Linear>,
     pub(crate) log_alpha: Tensor,
-    critic_grad: Vec<Linear>,
     actor_grad: Vec<Linear>,
     log_alpha_grad: Tensor,
-    target_critic: Vec<Linear>,
+    /// Target critics 0 and 1.
+    target_critics: [Vec<Linear>; 2],
     pub(crate) critic_numel: usize,
     pub(crate) actor_numel: usize,
     pub(crate) buffer: ReplayBuffer,
     pub(crate) rng: SeededRng,
     pub(crate) counters: SacCounters,
     target_entropy: f64,
+    workspace: Workspace,
     index_scratch: Vec<i64>,
     noise_scratch: Vec<f32>,
     obs_scratch: Vec<f32>,
@@ -128,6 +170,8 @@ impl Sac {
         let actor_grad = networks::layer_views(&grads, critic_numel, &actor_dims, 1);
         let log_alpha_grad = grads.narrow(0, (critic_numel + actor_numel) as i64, 1);
         let target_critic = networks::layer_views(&target, 0, &critic_dims, 2);
+        let twins = |stacked: &[Linear]| [0, 1].map(|c| networks::select(stacked, c));
+        let workspace = Workspace::new(&actor_dims, &critic_dims, config.batch_size, device);
 
         let groups = vec![
             Group {
@@ -164,19 +208,21 @@ impl Sac {
             grads,
             target,
             adam,
+            critics: twins(&critic),
+            critic_grads: twins(&critic_grad),
             critic,
             actor,
             log_alpha,
-            critic_grad,
             actor_grad,
             log_alpha_grad,
-            target_critic,
+            target_critics: twins(&target_critic),
             critic_numel,
             actor_numel,
             buffer,
             rng,
             counters: SacCounters::default(),
             target_entropy,
+            workspace,
             index_scratch: Vec::new(),
             noise_scratch: Vec::new(),
             obs_scratch: Vec::new(),
@@ -246,7 +292,7 @@ impl Sac {
         let x = Tensor::from_slice(&self.obs_scratch)
             .view([1, self.obs_dim as i64])
             .to_device(self.device);
-        let out = networks::actor_forward(&self.actor, &x).out;
+        let out = networks::forward(&self.actor, &x);
         let da = self.action_dim as i64;
         let action = if explore {
             squashed_gaussian::fill_noise(
@@ -342,25 +388,6 @@ impl Sac {
         }
     }
 
-    /// The critic target `y = scale r + (1 - terminated) gamma^H (min_i
-    /// Q'_i(s', a') - alpha log pi(a'|s'))`, `[B, 1]`, with `discount = (1 -
-    /// terminated) gamma^H` precomputed per transition.
-    fn critic_target(
-        &self,
-        reward: &Tensor,
-        discount: &Tensor,
-        next_obs: &Tensor,
-        next: &Squashed,
-        alpha: &Tensor,
-    ) -> Tensor {
-        let x = Tensor::cat(&[next_obs, &next.action], 1);
-        let q_next = networks::critic_forward(&self.target_critic, &x)
-            .out
-            .amin([0i64].as_slice(), false);
-        let soft_value = q_next - alpha * &next.log_prob;
-        reward * self.config.reward_scale + discount * soft_value
-    }
-
     /// Critic targets for host transitions with the given next-state policy
     /// noise (`transitions.len() * action_dim` values), computed by the code
     /// path of the update. For tests and diagnostics.
@@ -401,7 +428,7 @@ impl Sac {
         let dev = self.device;
         let next_obs = Tensor::from_slice(&next_obs).view([n, ds]).to_device(dev);
         let noise = Tensor::from_slice(&noise).view([n, da + 1]).to_device(dev);
-        let out = networks::actor_forward(&self.actor, &next_obs).out;
+        let out = networks::forward(&self.actor, &next_obs);
         let next = squashed_gaussian::sample(
             &out,
             &noise,
@@ -409,12 +436,17 @@ impl Sac {
             self.config.log_std_min,
             self.config.log_std_max,
         );
-        let y = self.critic_target(
+        let target_input = Tensor::empty([n, ds + da], (Kind::Float, dev));
+        let mut targets = [0, 1].map(|_| Activations::new(&target_input, &self.critic_dims()));
+        let y = critic_target(
+            &self.target_critics,
+            &mut targets,
             &Tensor::from_slice(&reward).view([n, 1]).to_device(dev),
             &Tensor::from_slice(&discount).view([n, 1]).to_device(dev),
             &next_obs,
             &next,
             &self.log_alpha.exp(),
+            self.config.reward_scale,
         );
         Ok(host(&y).into_iter().map(f64::from).collect())
     }
@@ -443,44 +475,81 @@ impl Sac {
         let reward = rows.narrow(1, cols.reward, 1);
         let discount = rows.narrow(1, cols.discount, 1);
         let next_obs = rows.narrow(1, cols.next_observation, ds);
+        let ws = &mut self.workspace;
 
         // Actor on s and s' in one pass: a~ ~ pi(.|s), a' ~ pi(.|s').
-        let actor_cache: Cache =
-            networks::actor_forward(&self.actor, &Tensor::cat(&[&obs, &next_obs], 0));
+        let _ = Tensor::cat_out(&ws.actor.inputs[0], &[&obs, &next_obs], 0);
+        ws.actor.forward(&self.actor);
         let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
-        let policy = squashed_gaussian::sample(&actor_cache.out, &batch.noise, da, lo, hi);
+        let policy = squashed_gaussian::sample(&ws.actor.out, &batch.noise, da, lo, hi);
         let (pi, next) = (policy.head(b), policy.tail(b));
         let alpha = self.log_alpha.exp();
 
         // Critic target (the target critics get no gradient).
-        let y = self.critic_target(&reward, &discount, &next_obs, &next, &alpha);
-
-        // Twin critics on (s, a) and (s, a~) in one pass.
-        let critic_input = Tensor::cat(&[obs_action, Tensor::cat(&[&obs, &pi.action], 1)], 0);
-        let critic_cache = networks::critic_forward(&self.critic, &critic_input);
-        let q = &critic_cache.out;
-        let (q_data, q_pi) = (q.narrow(1, 0, b), q.narrow(1, b, b));
-
-        // dJ_Q/dQ_i(s, a) = (Q_i - y) / B; dJ_pi/dQ_i(s, a~) = -1/B for the smaller critic.
-        let inv_b = 1.0 / b as f64;
-        let td = &q_data - &y;
-        let first_is_min = q_pi.get(0).le_tensor(&q_pi.get(1)).to_kind(Kind::Float);
-        let pick = Tensor::stack(&[&first_is_min, &(1.0 - &first_is_min)], 0);
-        let dq = Tensor::cat(&[&td * inv_b, &pick * (-inv_b)], 1);
-        let d_action = networks::critic_backward(
-            &self.critic,
-            &self.critic_grad,
-            &critic_cache,
-            &dq,
-            b,
-            ds,
-            da,
+        let y = critic_target(
+            &self.target_critics,
+            &mut ws.targets,
+            &reward,
+            &discount,
+            &next_obs,
+            &next,
+            &alpha,
+            self.config.reward_scale,
         );
+
+        // Twin critics on (s, a) and (s, a~) in one pass each.
+        let input = &ws.critics[0].inputs[0];
+        input.narrow(0, 0, b).copy_(&obs_action);
+        let _ = Tensor::cat_out(&input.narrow(0, b, b), &[&obs, &pi.action], 1);
+        for (acts, layers) in ws.critics.iter_mut().zip(&self.critics) {
+            acts.forward(layers);
+        }
+        let q = [0, 1].map(|c| &ws.critics[c].out);
+        let q_data = q.map(|q| q.narrow(0, 0, b));
+        let q_pi = q.map(|q| q.narrow(0, b, b));
+
+        // dJ_Q/dQ_i(s, a) = (Q_i - y) / B on every (s, a) row; dJ_pi/dQ_i(s,
+        // a~) = -1/B on the (s, a~) rows where critic i is the smaller one
+        // (critic 0 on ties) and 0 on the others, so each critic's backward
+        // pass runs on the (s, a) rows (its weight gradients) and only its
+        // own (s, a~) rows (its part of dJ_pi/da~, through the action
+        // columns of its first layer).
+        let inv_b = 1.0 / b as f64;
+        let td = q_data.each_ref().map(|q| q - &y);
+        let first_is_min = q_pi[0].le_tensor(&q_pi[1]).view([-1]);
+        let smaller = [&first_is_min, &first_is_min.logical_not()].map(|m| m.nonzero().view([-1]));
+        for c in 0..2 {
+            let rows = &smaller[c];
+            let n = rows.size()[0];
+            ws.critics[c].keep_rows(b, rows);
+            let d_q_pi = Tensor::full([n, 1], -inv_b, (Kind::Float, self.device));
+            let dq = Tensor::cat(&[&td[c] * inv_b, d_q_pi], 0);
+            let dz = networks::backward(
+                &self.critics[c],
+                &self.critic_grads[c],
+                &ws.critics[c],
+                &dq,
+                &ws.critic_backward,
+                b + n,
+                b,
+            );
+            let w_action = self.critics[c][0].w.narrow(0, ds, da).tr();
+            let d_action = dz.narrow(0, b, n).mm(&w_action);
+            let _ = ws.d_action.index_copy_(0, rows, &d_action);
+        }
 
         // Actor: through a~ = tanh(u) and the alpha log pi term.
         let d_log_prob = &alpha * inv_b;
-        let d_out = pi.backward(&d_action, &d_log_prob);
-        networks::actor_backward(&self.actor, &self.actor_grad, &actor_cache, &d_out, b);
+        let d_out = pi.backward(&ws.d_action, &d_log_prob);
+        let _ = networks::backward(
+            &self.actor,
+            &self.actor_grad,
+            &ws.actor,
+            &d_out,
+            &ws.actor_backward,
+            b,
+            b,
+        );
 
         // Temperature.
         let mean_log_prob = pi.log_prob.mean(Kind::Float);
@@ -492,8 +561,9 @@ impl Sac {
         }
 
         with_stats.then(|| {
-            let min_q_pi = q_pi.amin([0i64].as_slice(), false);
-            let critic_loss = td.square().mean(Kind::Float) * (2.0 * 0.5);
+            let min_q_pi = q_pi[0].minimum(&q_pi[1]);
+            let critic_loss =
+                (td[0].square().mean(Kind::Float) + td[1].square().mean(Kind::Float)) * 0.5;
             let actor_loss = (&alpha * &pi.log_prob - &min_q_pi).mean(Kind::Float);
             let alpha_loss =
                 -(&self.log_alpha * (&mean_log_prob + self.target_entropy)).sum(Kind::Float);
@@ -504,7 +574,7 @@ impl Sac {
                     alpha_loss.view([1]),
                     alpha.view([1]),
                     (-&mean_log_prob).view([1]),
-                    q_data.mean(Kind::Float).view([1]),
+                    ((q_data[0].mean(Kind::Float) + q_data[1].mean(Kind::Float)) * 0.5).view([1]),
                 ],
                 0,
             );
@@ -523,10 +593,39 @@ impl Sac {
         self.counters.gradient_steps += 1;
     }
 
+    /// Layer widths of one critic.
+    fn critic_dims(&self) -> Vec<usize> {
+        networks::critic_dims(self.obs_dim, self.action_dim, &self.config.critic_hidden)
+    }
+
     /// The flat gradient of the last [`Sac::compute_gradients`] (tests).
     pub(crate) fn gradients(&self) -> Vec<f32> {
         host(&self.grads)
     }
+}
+
+/// The critic target `y = scale r + (1 - terminated) gamma^H (min_i
+/// Q'_i(s', a') - alpha log pi(a'|s'))`, `[n, 1]`, with `discount = (1 -
+/// terminated) gamma^H` precomputed per transition; `targets` are the target
+/// critics' buffers for the `n` rows (one shared input).
+#[allow(clippy::too_many_arguments)]
+fn critic_target(
+    target_critics: &[Vec<Linear>; 2],
+    targets: &mut [Activations; 2],
+    reward: &Tensor,
+    discount: &Tensor,
+    next_obs: &Tensor,
+    next: &Squashed,
+    alpha: &Tensor,
+    reward_scale: f64,
+) -> Tensor {
+    let _ = Tensor::cat_out(&targets[0].inputs[0], &[next_obs, &next.action], 1);
+    for (acts, layers) in targets.iter_mut().zip(target_critics) {
+        acts.forward(layers);
+    }
+    let q_next = targets[0].out.minimum(&targets[1].out);
+    let soft_value = q_next - alpha * &next.log_prob;
+    reward * reward_scale + discount * soft_value
 }
 
 /// A tensor's values as host floats.
