@@ -28,7 +28,7 @@ use waymaker::{Error, JointLimits, Result, StateValidityChecker};
 
 use wide::{f64x4, CmpGe, CmpLe};
 
-use crate::geometry::{capsule_touches_rect, capsules_touch, sin_cos, sin_cos_x4};
+use crate::geometry::{capsule_touches_rect, capsules_touch, sin_cos_x4};
 use crate::scene::{PlanarArm, PlanningScene, RectObstacle};
 
 /// Arms up to this many links keep their scratch poses on the stack; longer
@@ -261,23 +261,36 @@ impl PlanarArmCheckerBuilder {
         }
         let limits = JointLimits::new(self.links.iter().map(|l| l.limits).collect())?;
 
+        // The whole of link i lies within the sum of the lengths up to it
+        // from the base: an obstacle farther than that plus the link's
+        // reach is out of its reach in every configuration (a conservative,
+        // exact rejection).
+        let mut reach_from_base = 0.0;
+        let reach_limits: Vec<f64> = self
+            .links
+            .iter()
+            .map(|l| {
+                reach_from_base += l.length;
+                reach_from_base + (l.radius + self.margin)
+            })
+            .collect();
+        let base_dist2: Vec<f64> = self
+            .obstacles
+            .iter()
+            .map(|ob| ob.point_dist2(self.base))
+            .collect();
+        let reaches =
+            |link: usize, ob: usize| base_dist2[ob] <= reach_limits[link] * reach_limits[link];
+
         let mut links = Vec::with_capacity(n);
         let mut obstacles: Vec<ObstacleLanes> = Vec::new();
         let mut pairs = Vec::new();
-        let mut reach_from_base = 0.0;
         for (i, l) in self.links.iter().enumerate() {
-            reach_from_base += l.length;
             let reach = l.radius + self.margin;
             let start = obstacles.len() as u32;
             let mut lane = LANES;
-            for ob in &self.obstacles {
-                // The whole link lies within `reach_from_base` of the base:
-                // an obstacle farther than that (plus the radius) is out of
-                // its reach in every configuration (a conservative, exact
-                // rejection).
-                let d2 = ob.point_dist2(self.base);
-                let limit = reach_from_base + reach;
-                if d2 > limit * limit {
+            for (k, ob) in self.obstacles.iter().enumerate() {
+                if !reaches(i, k) {
                     continue;
                 }
                 if lane == LANES {
@@ -321,17 +334,10 @@ impl PlanarArmCheckerBuilder {
             }
         }
         // The batched check takes each obstacle from the first link that
-        // can reach it (the same conservative rejection) to the tip.
+        // can reach it to the tip.
         let mut batch_obstacles = Vec::new();
-        for ob in &self.obstacles {
-            let d2 = ob.point_dist2(self.base);
-            let mut reach_from_base = 0.0;
-            let first = self.links.iter().position(|l| {
-                reach_from_base += l.length;
-                let limit = reach_from_base + l.radius + self.margin;
-                d2 <= limit * limit
-            });
-            if let Some(first) = first {
+        for (k, ob) in self.obstacles.iter().enumerate() {
+            if let Some(first) = (0..n).position(|i| reaches(i, k)) {
                 let (sin, cos) = ob.angle.sin_cos();
                 batch_obstacles.push(batch::BatchObstacle {
                     center: ob.center,
@@ -374,8 +380,7 @@ pub struct PlanarArmChecker {
 }
 
 thread_local! {
-    static LONG_ARM_SCRATCH: RefCell<(Vec<f64>, Vec<[f64; 2]>)> =
-        const { RefCell::new((Vec::new(), Vec::new())) };
+    static LONG_ARM_SCRATCH: RefCell<Vec<[f64; 2]>> = const { RefCell::new(Vec::new()) };
 }
 
 impl PlanarArmChecker {
@@ -436,14 +441,31 @@ impl PlanarArmChecker {
     pub fn joint_positions_into(&self, q: &[f64], out: &mut [[f64; 2]]) {
         assert_eq!(q.len(), self.links.len(), "state has the wrong dimension");
         assert_eq!(out.len(), self.links.len() + 1, "output needs n + 1 points");
-        let mut p = self.base;
+        self.forward_kinematics(q, &self.links, out);
+    }
+
+    /// Forward kinematics of `links` (the whole arm; a slice of known length
+    /// lets the loops unroll): the cumulative angles, their sines and
+    /// cosines [`LANES`] at a time, and the joint positions into `points`
+    /// (`n + 1` of them).
+    #[inline(always)]
+    fn forward_kinematics(&self, q: &[f64], links: &[LinkData], points: &mut [[f64; 2]]) {
         let mut theta = 0.0;
-        out[0] = p;
-        for (i, link) in self.links.iter().enumerate() {
-            theta += q[i];
-            let (s, c) = sin_cos(theta);
-            p = [p[0] + link.length * c, p[1] + link.length * s];
-            out[i + 1] = p;
+        let mut p = self.base;
+        points[0] = p;
+        for (chunk, group) in links.chunks(LANES).enumerate() {
+            let first = chunk * LANES;
+            let mut angles = [0.0; LANES];
+            for (angle, &qi) in angles.iter_mut().zip(&q[first..first + group.len()]) {
+                theta += qi;
+                *angle = theta;
+            }
+            let (s, c) = sin_cos_x4(f64x4::from(angles));
+            let (s, c) = (s.to_array(), c.to_array());
+            for (l, link) in group.iter().enumerate() {
+                p = [p[0] + link.length * c[l], p[1] + link.length * s[l]];
+                points[first + l + 1] = p;
+            }
         }
     }
 
@@ -456,37 +478,11 @@ impl PlanarArmChecker {
 
     /// Collision test of a state already inside the limits, for the arm's
     /// `links` (the whole arm; passed as a slice of known length so that the
-    /// loops unroll). `angles` holds at least `n` rounded up to [`LANES`]
-    /// values of scratch and `points` at least `n + 1`.
+    /// loops unroll). `points` holds at least `n + 1` points of scratch.
     #[inline(always)]
-    fn collision_free(
-        &self,
-        q: &[f64],
-        links: &[LinkData],
-        angles: &mut [f64],
-        points: &mut [[f64; 2]],
-    ) -> bool {
+    fn collision_free(&self, q: &[f64], links: &[LinkData], points: &mut [[f64; 2]]) -> bool {
         let n = links.len();
-        // Forward kinematics: cumulative angles, their sines and cosines
-        // LANES at a time, then the joint positions.
-        let mut theta = 0.0;
-        for i in 0..n {
-            theta += q[i];
-            angles[i] = theta;
-        }
-        let mut p = self.base;
-        points[0] = p;
-        for (chunk, group) in links.chunks(LANES).enumerate() {
-            let x: [f64; LANES] = angles[chunk * LANES..(chunk + 1) * LANES]
-                .try_into()
-                .expect("LANES angles");
-            let (s, c) = sin_cos_x4(f64x4::from(x));
-            let (s, c) = (s.to_array(), c.to_array());
-            for (l, link) in group.iter().enumerate() {
-                p = [p[0] + link.length * c[l], p[1] + link.length * s[l]];
-                points[chunk * LANES + l + 1] = p;
-            }
-        }
+        self.forward_kinematics(q, links, points);
         for &step in &self.order {
             if self.step_touches(step, &links[..n], &points[..=n]) {
                 return false;
@@ -611,9 +607,8 @@ macro_rules! dispatch_by_links {
     ($self:ident, $q:ident, $n:ident, $($k:literal)*) => {
         match $n {
             $($k => {
-                let mut angles = [0.0; { ($k as usize).div_ceil(LANES) * LANES }];
                 let mut points = [[0.0; 2]; $k + 1];
-                $self.collision_free(&$q[..$k], &$self.links[..$k], &mut angles, &mut points)
+                $self.collision_free(&$q[..$k], &$self.links[..$k], &mut points)
             })*
             _ => $self.collision_free_long($q),
         }
@@ -625,16 +620,13 @@ impl PlanarArmChecker {
     fn collision_free_long(&self, q: &[f64]) -> bool {
         let n = self.links.len();
         if n <= MAX_STACK_LINKS {
-            let mut angles = [0.0; MAX_STACK_LINKS];
             let mut points = [[0.0; 2]; MAX_STACK_LINKS + 1];
-            return self.collision_free(q, &self.links, &mut angles, &mut points);
+            return self.collision_free(q, &self.links, &mut points);
         }
         LONG_ARM_SCRATCH.with(|buf| {
             let mut buf = buf.borrow_mut();
-            let (angles, points) = &mut *buf;
-            angles.resize(n.div_ceil(LANES) * LANES, 0.0);
-            points.resize(n + 1, [0.0; 2]);
-            self.collision_free(q, &self.links, angles, points)
+            buf.resize(n + 1, [0.0; 2]);
+            self.collision_free(q, &self.links, &mut buf)
         })
     }
 }
@@ -648,16 +640,7 @@ impl StateValidityChecker for PlanarArmChecker {
     /// or with a NaN is invalid.
     #[inline]
     fn is_valid(&self, q: &[f64]) -> bool {
-        let n = self.links.len();
-        if q.len() != n {
-            return false;
-        }
-        for (&x, &(lo, hi)) in q.iter().zip(self.limits.bounds()) {
-            if !(x >= lo && x <= hi) {
-                return false;
-            }
-        }
-        self.collision_free_one(q)
+        self.limits.contains(q) && self.collision_free_one(q)
     }
 
     /// Checks several states at once, one per vector lane: the forward

@@ -31,10 +31,9 @@ mod kernel {
 }
 
 /// `(sin x, cos x)` within about one ulp for `|x| < 2^20`, branch-free
-/// (Cody–Waite reduction by π/2, fdlibm's minimax kernels on [-π/4, π/4]).
-/// Several times faster than two libm calls, which is what matters in the
-/// forward kinematics of a collision check. Bit for bit the same as each
-/// lane of [`sin_cos_x4`].
+/// (Cody–Waite reduction by π/2, fdlibm's minimax kernels on [-π/4, π/4]):
+/// one lane of [`sin_cos_x4`], so bit for bit what the vectorized check
+/// computes. Several times faster than two libm calls.
 ///
 /// ```
 /// let (s, c) = waymaker_robot::geometry::sin_cos(2.5);
@@ -42,30 +41,16 @@ mod kernel {
 /// ```
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    use kernel::*;
-    let k = (x * FRAC_2_PI + ROUND) - ROUND;
-    let r = (x - k * PIO2_1) - k * PIO2_1T;
-    let z = r * r;
-    let sin_r = r + r * z * (S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])))));
-    let cos_r = 1.0 - 0.5 * z
-        + z * z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
-    // Quadrant k mod 4 maps (sin r, cos r) to (sin r, cos r),
-    // (cos r, -sin r), (-sin r, -cos r), (-cos r, sin r); done without
-    // branches (random angles would mispredict them).
-    let k = k as i64;
-    let odd = (k & 1) as f64;
-    let s = sin_r * (1.0 - odd) + cos_r * odd;
-    let c = cos_r * (1.0 - odd) + sin_r * odd;
-    let s = f64::from_bits(s.to_bits() ^ (((k as u64) & 2) << 62));
-    let c = f64::from_bits(c.to_bits() ^ ((((k + 1) as u64) & 2) << 62));
-    (s, c)
+    let (s, c) = sin_cos_x4(f64x4::splat(x));
+    (s.as_array_ref()[0], c.as_array_ref()[0])
 }
 
 /// [`sin_cos`] of four angles at once in one vector register (AVX where the
-/// build targets it), with the same operations in the same order, so every
-/// lane equals [`sin_cos`] bit for bit. The quadrant comes from float
-/// arithmetic alone: with `k` integer-valued, `frac(k / 2)` is 0 or 1/2 and
-/// `frac(k / 4)` is `(k mod 4) / 4`, exactly.
+/// build targets it), branch-free. Quadrant `k mod 4` maps `(sin r, cos r)`
+/// of the reduced angle to `(sin r, cos r)`, `(cos r, -sin r)`, `(-sin r,
+/// -cos r)`, `(-cos r, sin r)`, chosen by float arithmetic alone: with `k`
+/// integer-valued, `frac(k / 2)` is 0 or 1/2 and `frac(k / 4)` is `(k mod
+/// 4) / 4`, exactly.
 ///
 /// ```
 /// use waymaker_robot::geometry::{sin_cos, sin_cos_x4};

@@ -77,11 +77,7 @@ impl PlanarArmChecker {
             let qs = [state(0), state(1), state(2), state(3)];
             let mut alive = 0;
             for (l, q) in qs.iter().enumerate() {
-                let inside = q
-                    .iter()
-                    .zip(self.limits.bounds())
-                    .all(|(&v, &(lo, hi))| v >= lo && v <= hi);
-                alive |= i32::from(inside) << l;
+                alive |= i32::from(self.limits.contains(q)) << l;
             }
             let wanted = ALL_LANES >> (LANES - k);
             if stop_at_invalid && alive & wanted != wanted {
