@@ -4,6 +4,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::space::distance;
 
+/// Sum of the Euclidean lengths of the segments between consecutive
+/// `states` (what [`JointPath::length`] measures, without owning a path).
+///
+/// ```
+/// assert_eq!(waymaker::path::polyline_length(&[vec![0.0, 0.0], vec![3.0, 4.0]]), 5.0);
+/// ```
+pub fn polyline_length(states: &[Vec<f64>]) -> f64 {
+    states.windows(2).map(|w| distance(&w[0], &w[1])).sum()
+}
+
 /// A sequence of joint states; consecutive pairs are straight joint-space
 /// segments.
 ///
@@ -35,7 +45,7 @@ impl JointPath {
 
     /// Sum of Euclidean segment lengths.
     pub fn length(&self) -> f64 {
-        self.states.windows(2).map(|w| distance(&w[0], &w[1])).sum()
+        polyline_length(&self.states)
     }
 
     /// First waypoint.

@@ -32,12 +32,18 @@ impl CountingChecker {
         }
     }
 
-    /// Calls so far.
+    /// States checked so far.
     pub fn count(&self) -> u64 {
         self.count.load(Ordering::Relaxed)
     }
 
-    /// Returns the calls so far and resets the count.
+    /// Counts the states of a batch (flat, `dof` values each).
+    fn count_states(&self, states: &[f64]) {
+        let n = states.len() / self.inner.dof().max(1);
+        self.count.fetch_add(n as u64, Ordering::Relaxed);
+    }
+
+    /// Returns the states checked so far and resets the count.
     pub fn take(&self) -> u64 {
         self.count.swap(0, Ordering::Relaxed)
     }
@@ -59,15 +65,13 @@ impl StateValidityChecker for CountingChecker {
     /// all at once).
     #[inline]
     fn all_valid(&self, states: &[f64]) -> bool {
-        let n = states.len() / self.inner.dof().max(1);
-        self.count.fetch_add(n as u64, Ordering::Relaxed);
+        self.count_states(states);
         self.inner.all_valid(states)
     }
     /// Counts every state of the batch.
     #[inline]
     fn validity_of_each(&self, states: &[f64], valid: &mut [bool]) {
-        let n = states.len() / self.inner.dof().max(1);
-        self.count.fetch_add(n as u64, Ordering::Relaxed);
+        self.count_states(states);
         self.inner.validity_of_each(states, valid)
     }
 }

@@ -6,6 +6,7 @@
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use waymaker::path::polyline_length;
 use waymaker::space::{distance, interpolate_into};
 use waymaker::{Error, JointPath, MotionValidator, PlanningBudget, Result, SeededRng};
 
@@ -153,10 +154,10 @@ impl PathSimplifier {
         if states.len() < 3 {
             return JointPath::new(states);
         }
-        let mut length = JointPath::new(states.clone()).length();
+        let mut length = polyline_length(&states);
         for _ in 0..self.config.max_passes {
             self.simplify_pass(&mut states, validator, rng, &clock);
-            let shorter = JointPath::new(states.clone()).length();
+            let shorter = polyline_length(&states);
             let gain = (length - shorter) / length.max(f64::MIN_POSITIVE);
             length = shorter;
             if gain <= self.config.min_pass_gain || clock.out_of_time() || states.len() < 3 {
@@ -190,7 +191,7 @@ impl PathSimplifier {
             }
         }
         if self.config.bspline_steps > 0 && !clock.out_of_time() {
-            let min_change = JointPath::new(states.clone()).length() / 100.0;
+            let min_change = polyline_length(states) / 100.0;
             self.smooth_bspline(states, validator, min_change, clock);
             // Corner cutting multiplies the vertices; drop the redundant ones.
             self.remove_duplicates(states);
