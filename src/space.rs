@@ -51,6 +51,7 @@ impl JointLimits {
     }
 
     /// Whether every joint of `q` is inside its limits (inclusive).
+    #[inline]
     pub fn contains(&self, q: &[f64]) -> bool {
         q.len() == self.bounds.len()
             && q.iter()

@@ -1,24 +1,33 @@
 //! The fast exact validity checker of a planar capsule-link arm among
 //! rectangle obstacles — the check a sampling planner calls millions of times.
 //!
-//! Per state it checks the joint limits, then computes every joint position
-//! with a branch-free `sin_cos` evaluated [`LANES`] cumulative angles at a
-//! time ([`sin_cos_x4`], one vector register). Each link is then tested
-//! against the obstacles that can reach it and against the earlier
-//! non-adjacent links, returning at the first contact:
+//! Per state it checks the joint limits, then runs the forward kinematics
+//! [`LANES`] links at a time, one link per lane of a vector register
+//! (`LinkSegments`): `sin_cos` of four cumulative angles at once
+//! ([`sin_cos_x4`]), the link vectors summed along the chain within the
+//! register, and each link's bounding box. Then it runs its steps, returning
+//! at the first contact:
 //!
-//! * **Obstacles, [`LANES`] at a time.** The link's end points are moved into
-//!   each obstacle's frame and the capsule's bounding box there is compared
-//!   with the rectangle: one separating-axis test on the rectangle's own axes,
-//!   branch-free across the lanes. Only the obstacles it cannot separate
-//!   (usually none) go through the exact capsule–rectangle test.
-//! * **Self-collision.** The pair's bounding boxes (grown by the contact
-//!   distance) first, the exact segment distance only when they overlap.
+//! * **A link against [`LANES`] obstacles it can reach**, one per lane: the
+//!   link's bounding box against the rectangles' world bounds grown by the
+//!   link's reach (four comparisons, no arithmetic). Only where that cannot
+//!   separate (usually nowhere) does the exact capsule–rectangle test run,
+//!   in each obstacle's frame, on all lanes at once.
+//! * **A link against the earlier links of one group** that it must not
+//!   touch (non-adjacent, not allowed), the link broadcast to every lane:
+//!   the bounding boxes grown by the contact distance first, the exact
+//!   segment distance only when one overlaps.
 //!
-//! Obstacles that no configuration of a link can touch are pruned once, when
-//! the checker is built, so the cost grows with the obstacles near each link
-//! rather than with all of them. No allocation per check (up to
-//! [`MAX_STACK_LINKS`] links), and no branch on data except the early exits.
+//! The steps run in the order that rejects colliding states soonest,
+//! measured when the checker is built. Obstacles that no configuration of
+//! a link can touch are pruned then too, so the cost grows with the
+//! obstacles near each link rather than with all of them. No allocation per
+//! check (up to [`MAX_STACK_LINKS`] links), and no branch on data except the
+//! early exits.
+//!
+//! The batched check ([`StateValidityChecker::all_valid`], module `batch`)
+//! runs the same arithmetic with one *state* per lane, so both answer the
+//! same on every state.
 
 mod batch;
 
@@ -28,15 +37,15 @@ use waymaker::{Error, JointLimits, Result, StateValidityChecker};
 
 use wide::{f64x4, CmpGe, CmpLe};
 
-use crate::geometry::{capsule_touches_rect, capsules_touch, sin_cos_x4};
+use crate::geometry::{capsule_touches_rect_lanes, capsules_touch_lanes, sin_cos_x4};
 use crate::scene::{PlanarArm, PlanningScene, RectObstacle};
 
-/// Arms up to this many links keep their scratch poses on the stack; longer
-/// ones use a reused thread-local buffer (still no allocation per check).
+/// Arms up to this many links keep their scratch on the stack; longer ones
+/// use a reused thread-local buffer (still no allocation per check).
 pub const MAX_STACK_LINKS: usize = 32;
 
-/// Obstacles (and angles) handled together by the check: four `f64` fill
-/// one 256-bit vector register.
+/// Links (and angles) handled together by the check: four `f64` fill one
+/// 256-bit vector register.
 pub const LANES: usize = 4;
 
 /// One link of a planar chain: a capsule of `radius` around the segment from
@@ -56,90 +65,147 @@ struct LinkData {
     length: f64,
     /// `radius + margin`: the capsule–rectangle contact distance.
     reach: f64,
-    /// Range of this link's blocks in `PlanarArmChecker::obstacles`.
-    obstacles: (u32, u32),
     /// Range of this link's pairs in `PlanarArmChecker::pairs`.
     pairs: (u32, u32),
 }
 
-/// [`LANES`] obstacles one link can reach, structure of arrays. Unused lanes
-/// hold an obstacle that every box test separates (`grown = -inf`).
+/// The segments of [`LANES`] consecutive links, one per lane: link `l`
+/// runs from `(ax, ay)` to `(bx, by)`. Lanes past the last link hold
+/// finite values that every step masks out.
 #[derive(Clone, Copy, Debug)]
-struct ObstacleLanes {
+struct LinkSegments {
+    ax: f64x4,
+    ay: f64x4,
+    bx: f64x4,
+    by: f64x4,
+    /// Each link's bounding box: `x0 = min(ax, bx)`, `x1 = max(ax, bx)`, …
+    x0: f64x4,
+    x1: f64x4,
+    y0: f64x4,
+    y1: f64x4,
+}
+
+impl LinkSegments {
+    const ZERO: Self = Self {
+        ax: f64x4::ZERO,
+        ay: f64x4::ZERO,
+        bx: f64x4::ZERO,
+        by: f64x4::ZERO,
+        x0: f64x4::ZERO,
+        x1: f64x4::ZERO,
+        y0: f64x4::ZERO,
+        y1: f64x4::ZERO,
+    };
+}
+
+/// Per lane, `p + (v_l + v_{l-1} + v_{l-2} + v_{l-3})` summed as
+/// `p + ((v_l + v_{l-1}) + (v_{l-2} + v_{l-3}))` (terms before lane 0 are
+/// 0): the end points of a chain of link vectors `v` starting at `p`, in
+/// two shifts and adds. [`batch`] sums across registers in the same order.
+#[inline(always)]
+fn chain_sum(v: f64x4, p: f64) -> f64x4 {
+    let [v0, v1, v2, _] = v.to_array();
+    let pairs = v + f64x4::from([0.0, v0, v1, v2]);
+    let [s0, s1, _, _] = pairs.to_array();
+    (pairs + f64x4::from([0.0, 0.0, s0, s1])) + f64x4::splat(p)
+}
+
+/// `[p, v_0, v_1, v_2]`: the start points of the links whose end points
+/// are `v`, the first starting at `p`.
+#[inline(always)]
+fn starts(v: f64x4, p: f64) -> f64x4 {
+    let [v0, v1, v2, _] = v.to_array();
+    f64x4::from([p, v0, v1, v2])
+}
+
+/// One link against [`LANES`] of the obstacles it can reach, one per lane,
+/// structure of arrays. Unused lanes hold bounds that every box test
+/// separates (`lo = +inf`, `hi = -inf`).
+#[derive(Clone, Copy, Debug)]
+struct ObstacleBlock {
+    /// The link's group and lane.
+    link: (u32, u32),
+    reach: f64,
+    /// World bounds of each rectangle grown by the link's reach, padded by
+    /// a few rounding errors: the link's bounding box misses them only if
+    /// the exact test (in the obstacle's frame) could not find a contact.
+    lo_x: f64x4,
+    hi_x: f64x4,
+    lo_y: f64x4,
+    hi_y: f64x4,
     center_x: f64x4,
     center_y: f64x4,
     cos: f64x4,
     sin: f64x4,
-    /// Half extents grown by the link's reach: the bounds of the box test.
-    grown_x: f64x4,
-    grown_y: f64x4,
-    half: [[f64; 2]; LANES],
+    half_x: f64x4,
+    half_y: f64x4,
 }
 
-impl ObstacleLanes {
-    fn empty() -> Self {
+impl ObstacleBlock {
+    fn empty(link: usize, reach: f64) -> Self {
         Self {
+            link: ((link / LANES) as u32, (link % LANES) as u32),
+            reach,
+            lo_x: f64x4::splat(f64::INFINITY),
+            hi_x: f64x4::splat(f64::NEG_INFINITY),
+            lo_y: f64x4::splat(f64::INFINITY),
+            hi_y: f64x4::splat(f64::NEG_INFINITY),
             center_x: f64x4::ZERO,
             center_y: f64x4::ZERO,
             cos: f64x4::ONE,
             sin: f64x4::ZERO,
-            grown_x: f64x4::splat(f64::NEG_INFINITY),
-            grown_y: f64x4::splat(f64::NEG_INFINITY),
-            half: [[0.0; 2]; LANES],
+            half_x: f64x4::ZERO,
+            half_y: f64x4::ZERO,
         }
     }
 
-    fn set(&mut self, lane: usize, ob: &RectObstacle, reach: f64) {
+    fn set(&mut self, lane: usize, ob: &RectObstacle) {
         let (sin, cos) = ob.angle.sin_cos();
         let [hx, hy] = ob.half_extents;
-        self.center_x.as_array_mut()[lane] = ob.center[0];
-        self.center_y.as_array_mut()[lane] = ob.center[1];
+        let [cx, cy] = ob.center;
+        // The rotated rectangle's world half extents, grown and padded.
+        let wx = cos.abs() * hx + sin.abs() * hy + self.reach;
+        let wy = sin.abs() * hx + cos.abs() * hy + self.reach;
+        let pad = |c: f64, w: f64| 1e-12 * (1.0 + c.abs() + w);
+        let (px, py) = (pad(cx, wx), pad(cy, wy));
+        self.lo_x.as_array_mut()[lane] = cx - wx - px;
+        self.hi_x.as_array_mut()[lane] = cx + wx + px;
+        self.lo_y.as_array_mut()[lane] = cy - wy - py;
+        self.hi_y.as_array_mut()[lane] = cy + wy + py;
+        self.center_x.as_array_mut()[lane] = cx;
+        self.center_y.as_array_mut()[lane] = cy;
         self.cos.as_array_mut()[lane] = cos;
         self.sin.as_array_mut()[lane] = sin;
-        self.grown_x.as_array_mut()[lane] = hx + reach;
-        self.grown_y.as_array_mut()[lane] = hy + reach;
-        self.half[lane] = [hx, hy];
+        self.half_x.as_array_mut()[lane] = hx;
+        self.half_y.as_array_mut()[lane] = hy;
     }
 
-    /// Whether the capsule `a b` of radius `reach` touches one of the
-    /// obstacles: the box test on every lane at once, then the exact test
-    /// on the lanes it cannot separate.
+    /// Whether the link touches one of the obstacles: its bounding box
+    /// against the grown rectangles' on every lane at once, then, where
+    /// that cannot separate, the exact test in each obstacle's frame (the
+    /// batched check's test, operation for operation).
     #[inline(always)]
-    fn touched_by(&self, a: [f64; 2], b: [f64; 2], reach: f64) -> bool {
-        let (c, s) = (self.cos, self.sin);
-        let (ax, ay) = (
-            f64x4::splat(a[0]) - self.center_x,
-            f64x4::splat(a[1]) - self.center_y,
-        );
-        let (bx, by) = (
-            f64x4::splat(b[0]) - self.center_x,
-            f64x4::splat(b[1]) - self.center_y,
-        );
-        let (lax, lay) = (c * ax + s * ay, c * ay - s * ax);
-        let (lbx, lby) = (c * bx + s * by, c * by - s * bx);
-        let (gx, gy) = (self.grown_x, self.grown_y);
-        let hit = lax.fast_min(lbx).cmp_le(gx)
-            & lax.fast_max(lbx).cmp_ge(-gx)
-            & lay.fast_min(lby).cmp_le(gy)
-            & lay.fast_max(lby).cmp_ge(-gy);
-        let mut mask = hit.move_mask();
-        if mask == 0 {
+    fn touched(&self, groups: &[LinkSegments]) -> bool {
+        let (g, l) = (self.link.0 as usize, self.link.1 as usize);
+        let one = &groups[g];
+        let lane = |v: &f64x4| f64x4::splat(v.as_array_ref()[l]);
+        let hit = lane(&one.x0).cmp_le(self.hi_x)
+            & lane(&one.x1).cmp_ge(self.lo_x)
+            & lane(&one.y0).cmp_le(self.hi_y)
+            & lane(&one.y1).cmp_ge(self.lo_y);
+        let hit = hit.move_mask();
+        if hit == 0 {
             return false;
         }
-        let (lax, lay, lbx, lby) = (
-            lax.to_array(),
-            lay.to_array(),
-            lbx.to_array(),
-            lby.to_array(),
-        );
-        while mask != 0 {
-            let l = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            if capsule_touches_rect([lax[l], lay[l]], [lbx[l], lby[l]], self.half[l], reach) {
-                return true;
-            }
-        }
-        false
+        let (c, s) = (self.cos, self.sin);
+        let local = |px: f64x4, py: f64x4| {
+            let (dx, dy) = (px - self.center_x, py - self.center_y);
+            (c * dx + s * dy, c * dy - s * dx)
+        };
+        let a = local(lane(&one.ax), lane(&one.ay));
+        let b = local(lane(&one.bx), lane(&one.by));
+        let half = (self.half_x, self.half_y);
+        hit & capsule_touches_rect_lanes(a, b, half, f64x4::splat(self.reach)) != 0
     }
 }
 
@@ -152,17 +218,71 @@ struct PairData {
     contact2: f64,
 }
 
-/// One step of the check: a link against one block of obstacles, or a link
-/// against the earlier links it may touch.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// One link against the earlier links of one [`LinkSegments`] group that
+/// it must not touch (the lanes in `lanes`).
+#[derive(Clone, Copy, Debug)]
+struct PairStep {
+    /// The later link's group and lane.
+    link: (u32, u32),
+    /// The group of the earlier links.
+    group: u32,
+    /// Bit `l`: lane `l` of `group` is tested.
+    lanes: i32,
+    /// `r_i + r_j + margin` per lane.
+    contact: f64x4,
+    /// Its square.
+    contact2: f64x4,
+}
+
+impl PairStep {
+    /// Whether the link touches one of the lanes' links: bounding boxes
+    /// grown by the contact distance on every lane at once, then the exact
+    /// segment distance where they overlap.
+    #[inline(always)]
+    fn touched(&self, groups: &[LinkSegments]) -> bool {
+        let (g, l) = (self.link.0 as usize, self.link.1 as usize);
+        let (one, other) = (&groups[g], &groups[self.group as usize]);
+        let lane = |v: &f64x4| f64x4::splat(v.as_array_ref()[l]);
+        let e = self.contact;
+        let overlap = other.x0.cmp_le(lane(&one.x1) + e)
+            & other.x1.cmp_ge(lane(&one.x0) - e)
+            & other.y0.cmp_le(lane(&one.y1) + e)
+            & other.y1.cmp_ge(lane(&one.y0) - e);
+        let overlap = overlap.move_mask() & self.lanes;
+        if overlap == 0 {
+            return false;
+        }
+        let (a, b) = (
+            (lane(&one.ax), lane(&one.ay)),
+            (lane(&one.bx), lane(&one.by)),
+        );
+        let (c, d) = ((other.ax, other.ay), (other.bx, other.by));
+        overlap & capsules_touch_lanes(c, d, a, b, self.contact2) != 0
+    }
+}
+
+/// One step of the check. The steps are stored by value, in order, so that
+/// the check reads them front to back without an indirection.
+#[derive(Clone, Copy, Debug)]
+#[allow(clippy::large_enum_variant)]
 enum Step {
-    Obstacles { link: u32, block: u32 },
-    Pairs { link: u32 },
+    Obstacles(ObstacleBlock),
+    Pairs(PairStep),
+}
+
+impl Step {
+    /// Whether the step finds a contact, given the links.
+    #[inline(always)]
+    fn touches(&self, groups: &[LinkSegments]) -> bool {
+        match self {
+            Step::Obstacles(block) => block.touched(groups),
+            Step::Pairs(pairs) => pairs.touched(groups),
+        }
+    }
 }
 
 /// Random states the builder draws to order the check's steps.
 const ORDER_SAMPLES: usize = 2048;
-
 /// Builds a [`PlanarArmChecker`] from links, obstacles and options.
 ///
 /// ```
@@ -282,25 +402,10 @@ impl PlanarArmCheckerBuilder {
         let reaches =
             |link: usize, ob: usize| base_dist2[ob] <= reach_limits[link] * reach_limits[link];
 
-        let mut links = Vec::with_capacity(n);
-        let mut obstacles: Vec<ObstacleLanes> = Vec::new();
         let mut pairs = Vec::new();
+        let mut links = Vec::with_capacity(n);
         for (i, l) in self.links.iter().enumerate() {
-            let reach = l.radius + self.margin;
-            let start = obstacles.len() as u32;
-            let mut lane = LANES;
-            for (k, ob) in self.obstacles.iter().enumerate() {
-                if !reaches(i, k) {
-                    continue;
-                }
-                if lane == LANES {
-                    obstacles.push(ObstacleLanes::empty());
-                    lane = 0;
-                }
-                obstacles.last_mut().expect("pushed").set(lane, ob, reach);
-                lane += 1;
-            }
-            let pair_start = pairs.len() as u32;
+            let start = pairs.len() as u32;
             if self.self_collision {
                 for j in 0..i.saturating_sub(1) {
                     if self.allowed_pairs.contains(&(j, i)) {
@@ -316,23 +421,59 @@ impl PlanarArmCheckerBuilder {
             }
             links.push(LinkData {
                 length: l.length,
-                reach,
-                obstacles: (start, obstacles.len() as u32),
-                pairs: (pair_start, pairs.len() as u32),
+                reach: l.radius + self.margin,
+                pairs: (start, pairs.len() as u32),
             });
         }
-        let mut order = Vec::new();
+        let groups = n.div_ceil(LANES);
+        let mut group_lengths = vec![f64x4::ZERO; groups];
         for (i, link) in links.iter().enumerate() {
-            for block in link.obstacles.0..link.obstacles.1 {
-                order.push(Step::Obstacles {
-                    link: i as u32,
-                    block,
-                });
-            }
-            if link.pairs.0 < link.pairs.1 {
-                order.push(Step::Pairs { link: i as u32 });
+            group_lengths[i / LANES].as_array_mut()[i % LANES] = link.length;
+        }
+        // One step per link and group of earlier links it is tested with.
+        let mut pair_steps = Vec::new();
+        for (i, link) in links.iter().enumerate() {
+            for group in 0..groups {
+                let mut step = PairStep {
+                    link: ((i / LANES) as u32, (i % LANES) as u32),
+                    group: group as u32,
+                    lanes: 0,
+                    contact: f64x4::ZERO,
+                    contact2: f64x4::ZERO,
+                };
+                for pair in &pairs[link.pairs.0 as usize..link.pairs.1 as usize] {
+                    let j = pair.other as usize;
+                    if j / LANES == group {
+                        step.lanes |= 1 << (j % LANES);
+                        step.contact.as_array_mut()[j % LANES] = pair.contact;
+                        step.contact2.as_array_mut()[j % LANES] = pair.contact2;
+                    }
+                }
+                if step.lanes != 0 {
+                    pair_steps.push(step);
+                }
             }
         }
+        let mut obstacle_blocks = Vec::new();
+        for (i, link) in links.iter().enumerate() {
+            let mut lane = LANES;
+            for (k, ob) in self.obstacles.iter().enumerate() {
+                if !reaches(i, k) {
+                    continue;
+                }
+                if lane == LANES {
+                    obstacle_blocks.push(ObstacleBlock::empty(i, link.reach));
+                    lane = 0;
+                }
+                obstacle_blocks.last_mut().expect("pushed").set(lane, ob);
+                lane += 1;
+            }
+        }
+        let order = obstacle_blocks
+            .into_iter()
+            .map(Step::Obstacles)
+            .chain(pair_steps.into_iter().map(Step::Pairs))
+            .collect();
         // The batched check takes each obstacle from the first link that
         // can reach it to the tip.
         let mut batch_obstacles = Vec::new();
@@ -352,7 +493,7 @@ impl PlanarArmCheckerBuilder {
             base: self.base,
             limits,
             links,
-            obstacles,
+            group_lengths,
             pairs,
             margin: self.margin,
             order,
@@ -370,7 +511,9 @@ pub struct PlanarArmChecker {
     base: [f64; 2],
     limits: JointLimits,
     links: Vec<LinkData>,
-    obstacles: Vec<ObstacleLanes>,
+    /// The link lengths, [`LANES`] per group (0 past the last link).
+    group_lengths: Vec<f64x4>,
+    /// Each link's pairs one by one, for the batched check.
     pairs: Vec<PairData>,
     margin: f64,
     /// The steps of the check, the ones that reject most often first.
@@ -380,9 +523,13 @@ pub struct PlanarArmChecker {
 }
 
 thread_local! {
-    static LONG_ARM_SCRATCH: RefCell<Vec<[f64; 2]>> = const { RefCell::new(Vec::new()) };
+    static LONG_ARM_SCRATCH: RefCell<Vec<LinkSegments>> = const { RefCell::new(Vec::new()) };
 }
 
+/// The groups of [`LinkSegments`] that hold `n` links.
+const fn groups_of(n: usize) -> usize {
+    n.div_ceil(LANES)
+}
 impl PlanarArmChecker {
     /// A builder for an arm with joint 0 at `base`.
     pub fn builder(base: [f64; 2], links: Vec<PlanarLink>) -> PlanarArmCheckerBuilder {
@@ -439,33 +586,67 @@ impl PlanarArmChecker {
     /// Joint positions `p_0 … p_n` (`p_n` is the tip) written into `out`
     /// (length `n + 1`); the same kinematics the check uses.
     pub fn joint_positions_into(&self, q: &[f64], out: &mut [[f64; 2]]) {
-        assert_eq!(q.len(), self.links.len(), "state has the wrong dimension");
-        assert_eq!(out.len(), self.links.len() + 1, "output needs n + 1 points");
-        self.forward_kinematics(q, &self.links, out);
+        let n = self.links.len();
+        assert_eq!(q.len(), n, "state has the wrong dimension");
+        assert_eq!(out.len(), n + 1, "output needs n + 1 points");
+        self.with_scratch(|groups| {
+            self.forward_kinematics(q, groups);
+            out[0] = self.base;
+            for (i, p) in out[1..].iter_mut().enumerate() {
+                let g = &groups[i / LANES];
+                *p = [
+                    g.bx.as_array_ref()[i % LANES],
+                    g.by.as_array_ref()[i % LANES],
+                ];
+            }
+        });
     }
 
-    /// Forward kinematics of `links` (the whole arm; a slice of known length
-    /// lets the loops unroll): the cumulative angles, their sines and
-    /// cosines [`LANES`] at a time, and the joint positions into `points`
-    /// (`n + 1` of them).
+    /// Runs `f` with scratch for the arm's link groups: on the stack up to
+    /// [`MAX_STACK_LINKS`] links, a reused thread-local buffer beyond.
+    fn with_scratch<R>(&self, f: impl FnOnce(&mut [LinkSegments]) -> R) -> R {
+        let groups = groups_of(self.links.len());
+        if groups <= groups_of(MAX_STACK_LINKS) {
+            let mut scratch = [LinkSegments::ZERO; groups_of(MAX_STACK_LINKS)];
+            return f(&mut scratch[..groups]);
+        }
+        LONG_ARM_SCRATCH.with(|buf| {
+            let mut buf = buf.borrow_mut();
+            buf.resize(groups, LinkSegments::ZERO);
+            f(&mut buf)
+        })
+    }
+
+    /// Forward kinematics into `groups` (one per [`LANES`] links; a slice
+    /// of known length lets the loops unroll): the cumulative angles, their
+    /// sines and cosines [`LANES`] at a time, the link vectors and their
+    /// chain sums ([`chain_sum`]).
     #[inline(always)]
-    fn forward_kinematics(&self, q: &[f64], links: &[LinkData], points: &mut [[f64; 2]]) {
+    fn forward_kinematics(&self, q: &[f64], groups: &mut [LinkSegments]) {
         let mut theta = 0.0;
         let mut p = self.base;
-        points[0] = p;
-        for (chunk, group) in links.chunks(LANES).enumerate() {
-            let first = chunk * LANES;
+        for (g, out) in groups.iter_mut().enumerate() {
+            let first = g * LANES;
             let mut angles = [0.0; LANES];
-            for (angle, &qi) in angles.iter_mut().zip(&q[first..first + group.len()]) {
+            for (angle, &qi) in angles.iter_mut().zip(&q[first..q.len().min(first + LANES)]) {
                 theta += qi;
                 *angle = theta;
             }
             let (s, c) = sin_cos_x4(f64x4::from(angles));
-            let (s, c) = (s.to_array(), c.to_array());
-            for (l, link) in group.iter().enumerate() {
-                p = [p[0] + link.length * c[l], p[1] + link.length * s[l]];
-                points[first + l + 1] = p;
-            }
+            let length = self.group_lengths[g];
+            let (bx, by) = (chain_sum(length * c, p[0]), chain_sum(length * s, p[1]));
+            let (ax, ay) = (starts(bx, p[0]), starts(by, p[1]));
+            *out = LinkSegments {
+                ax,
+                ay,
+                bx,
+                by,
+                x0: ax.fast_min(bx),
+                x1: ax.fast_max(bx),
+                y0: ay.fast_min(by),
+                y1: ay.fast_max(by),
+            };
+            p = [bx.as_array_ref()[LANES - 1], by.as_array_ref()[LANES - 1]];
         }
     }
 
@@ -476,73 +657,18 @@ impl PlanarArmChecker {
         out
     }
 
-    /// Collision test of a state already inside the limits, for the arm's
-    /// `links` (the whole arm; passed as a slice of known length so that the
-    /// loops unroll). `points` holds at least `n + 1` points of scratch.
+    /// Collision test of a state already inside the limits; `groups` is
+    /// scratch for exactly the arm's link groups (of known length, so that
+    /// the loops unroll).
     #[inline(always)]
-    fn collision_free(&self, q: &[f64], links: &[LinkData], points: &mut [[f64; 2]]) -> bool {
-        let n = links.len();
-        self.forward_kinematics(q, links, points);
-        for &step in &self.order {
-            if self.step_touches(step, &links[..n], &points[..=n]) {
+    fn collision_free(&self, q: &[f64], groups: &mut [LinkSegments]) -> bool {
+        self.forward_kinematics(q, groups);
+        for step in &self.order {
+            if step.touches(groups) {
                 return false;
             }
         }
         true
-    }
-
-    /// Whether a step of the check finds a contact, given the joint
-    /// positions.
-    #[inline(always)]
-    fn step_touches(&self, step: Step, links: &[LinkData], points: &[[f64; 2]]) -> bool {
-        match step {
-            Step::Obstacles { link, block } => {
-                let i = link as usize;
-                self.obstacles[block as usize].touched_by(points[i], points[i + 1], links[i].reach)
-            }
-            Step::Pairs { link } => self.pairs_touch(&links[link as usize], link as usize, points),
-        }
-    }
-
-    /// Whether link `i` touches one of the earlier links it is checked
-    /// against: bounding boxes grown by the contact distance first, for all
-    /// the pairs without a branch, then the exact test on the rest.
-    #[inline(always)]
-    fn pairs_touch(&self, link: &LinkData, i: usize, points: &[[f64; 2]]) -> bool {
-        let (a, b) = (points[i], points[i + 1]);
-        let (ax0, ax1) = if a[0] < b[0] {
-            (a[0], b[0])
-        } else {
-            (b[0], a[0])
-        };
-        let (ay0, ay1) = if a[1] < b[1] {
-            (a[1], b[1])
-        } else {
-            (b[1], a[1])
-        };
-        let (s0, s1) = link.pairs;
-        for chunk in self.pairs[s0 as usize..s1 as usize].chunks(64) {
-            let mut mask = 0u64;
-            for (k, pair) in chunk.iter().enumerate() {
-                let j = pair.other as usize;
-                let (c, d) = (points[j], points[j + 1]);
-                let e = pair.contact;
-                let apart = (c[0].min(d[0]) > ax1 + e)
-                    | (c[0].max(d[0]) < ax0 - e)
-                    | (c[1].min(d[1]) > ay1 + e)
-                    | (c[1].max(d[1]) < ay0 - e);
-                mask |= u64::from(!apart) << k;
-            }
-            while mask != 0 {
-                let pair = &chunk[mask.trailing_zeros() as usize];
-                mask &= mask - 1;
-                let j = pair.other as usize;
-                if capsules_touch(points[j], points[j + 1], a, b, pair.contact2) {
-                    return true;
-                }
-            }
-        }
-        false
     }
 
     /// Orders the steps so that a colliding state is rejected as early as
@@ -560,16 +686,16 @@ impl PlanarArmChecker {
         let samples = ORDER_SAMPLES.min(4_000_000 / steps.max(1)).max(64);
         let mut rng = waymaker::SeededRng::seed_from_u64(0x5eed_0bde);
         let mut q = vec![0.0; n];
-        let mut points = vec![[0.0; 2]; n + 1];
+        let mut groups = vec![LinkSegments::ZERO; groups_of(n)];
         // hits[sample * steps + k]: step k finds a contact in the sample.
         let mut hits = vec![false; samples * steps];
         for row in hits.chunks_exact_mut(steps.max(1)) {
             for (x, &(lo, hi)) in q.iter_mut().zip(self.limits.bounds()) {
                 *x = rng.random_range(lo..=hi);
             }
-            self.joint_positions_into(&q, &mut points);
-            for (h, &step) in row.iter_mut().zip(&self.order) {
-                *h = self.step_touches(step, &self.links, &points);
+            self.forward_kinematics(&q, &mut groups);
+            for (h, step) in row.iter_mut().zip(&self.order) {
+                *h = step.touches(&groups);
             }
         }
         let mut alive = vec![true; samples];
@@ -607,8 +733,8 @@ macro_rules! dispatch_by_links {
     ($self:ident, $q:ident, $n:ident, $($k:literal)*) => {
         match $n {
             $($k => {
-                let mut points = [[0.0; 2]; $k + 1];
-                $self.collision_free(&$q[..$k], &$self.links[..$k], &mut points)
+                let mut groups = [LinkSegments::ZERO; groups_of($k)];
+                $self.collision_free(&$q[..$k], &mut groups)
             })*
             _ => $self.collision_free_long($q),
         }
@@ -618,16 +744,7 @@ macro_rules! dispatch_by_links {
 impl PlanarArmChecker {
     #[inline(never)]
     fn collision_free_long(&self, q: &[f64]) -> bool {
-        let n = self.links.len();
-        if n <= MAX_STACK_LINKS {
-            let mut points = [[0.0; 2]; MAX_STACK_LINKS + 1];
-            return self.collision_free(q, &self.links, &mut points);
-        }
-        LONG_ARM_SCRATCH.with(|buf| {
-            let mut buf = buf.borrow_mut();
-            buf.resize(n + 1, [0.0; 2]);
-            self.collision_free(q, &self.links, &mut buf)
-        })
+        self.with_scratch(|groups| self.collision_free(q, groups))
     }
 }
 

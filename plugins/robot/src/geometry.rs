@@ -4,7 +4,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use wide::{f64x4, CmpEq, CmpGe, CmpGt, CmpLe, CmpLt};
+use wide::{f64x4, CmpEq, CmpGe, CmpGt, CmpLe, CmpLt, CmpNe};
 
 // The constants are fdlibm's, digit for digit.
 #[allow(clippy::excessive_precision)]
@@ -67,22 +67,23 @@ pub fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
     let k = (x * splat(FRAC_2_PI) + splat(ROUND)) - splat(ROUND);
     let r = (x - k * splat(PIO2_1)) - k * splat(PIO2_1T);
     let z = r * r;
+    let z2 = z * z;
+    let z4 = z2 * z2;
     let poly = |c: &[f64; 6]| {
-        splat(c[0])
-            + z * (splat(c[1])
-                + z * (splat(c[2]) + z * (splat(c[3]) + z * (splat(c[4]) + z * splat(c[5])))))
+        (splat(c[0]) + z * splat(c[1]))
+            + z2 * (splat(c[2]) + z * splat(c[3]))
+            + z4 * (splat(c[4]) + z * splat(c[5]))
     };
     let sin_r = r + r * z * poly(&S);
-    let cos_r = (splat(1.0) - splat(0.5) * z) + z * z * poly(&C);
+    let cos_r = (splat(1.0) - splat(0.5) * z) + z2 * poly(&C);
     let half = k * splat(0.5);
-    let odd = (half - half.floor()) * splat(2.0);
-    let even = splat(1.0) - odd;
+    let odd = (half - half.floor()).cmp_ne(f64x4::ZERO);
     let quarter = k * splat(0.25);
     let m = quarter - quarter.floor();
     let negative_sin = m.cmp_ge(splat(0.5));
     let negative_cos = m.cmp_eq(splat(0.25)) | m.cmp_eq(splat(0.5));
-    let s = sin_r * even + cos_r * odd;
-    let c = cos_r * even + sin_r * odd;
+    let s = odd.blend(cos_r, sin_r);
+    let c = odd.blend(sin_r, cos_r);
     (negative_sin.blend(-s, s), negative_cos.blend(-c, c))
 }
 
@@ -287,8 +288,20 @@ pub fn capsules_touch_x4(
     d: (f64x4, f64x4),
     contact2: f64,
 ) -> i32 {
-    let e2 = f64x4::splat(contact2);
-    let test = |p, s0, s1| point_near_segment_x4(p, s0, s1, e2);
+    capsules_touch_lanes(a, b, c, d, f64x4::splat(contact2))
+}
+
+/// [`capsules_touch_x4`] with a contact distance per lane (`contact2` holds
+/// the squares): lane `l` tests segments `a_l b_l` and `c_l d_l`.
+#[inline(always)]
+pub fn capsules_touch_lanes(
+    a: (f64x4, f64x4),
+    b: (f64x4, f64x4),
+    c: (f64x4, f64x4),
+    d: (f64x4, f64x4),
+    contact2: f64x4,
+) -> i32 {
+    let test = |p, s0, s1| point_near_segment_x4(p, s0, s1, contact2);
     let (n0, o0) = test(a, c, d);
     let (n1, o1) = test(b, c, d);
     let (n2, o2) = test(c, a, b);
@@ -304,9 +317,24 @@ pub fn capsules_touch_x4(
 /// `l` of the result is lane `l`'s answer, with the same operations.
 #[inline(always)]
 pub fn capsule_touches_rect_x4(a: (f64x4, f64x4), b: (f64x4, f64x4), h: [f64; 2], r: f64) -> i32 {
+    let splat = f64x4::splat;
+    capsule_touches_rect_lanes(a, b, (splat(h[0]), splat(h[1])), splat(r))
+}
+
+/// [`capsule_touches_rect`] of four segments against four rectangles, lane
+/// by lane: lane `l` tests the segment `a_l b_l` (in rectangle `l`'s frame)
+/// of radius `r_l` against `[-h_l, h_l]`. Bit `l` of the result is lane
+/// `l`'s answer, branch-free.
+#[inline(always)]
+pub fn capsule_touches_rect_lanes(
+    a: (f64x4, f64x4),
+    b: (f64x4, f64x4),
+    h: (f64x4, f64x4),
+    r: f64x4,
+) -> i32 {
     let (ax, ay, bx, by) = (a.0, a.1, b.0, b.1);
-    let (hx, hy) = (f64x4::splat(h[0]), f64x4::splat(h[1]));
-    let (gx, gy) = (f64x4::splat(h[0] + r), f64x4::splat(h[1] + r));
+    let (hx, hy) = h;
+    let (gx, gy) = (hx + r, hy + r);
     let (x0, x1) = (ax.fast_min(bx), ax.fast_max(bx));
     let (y0, y1) = (ay.fast_min(by), ay.fast_max(by));
     let meets = |hx: f64x4, hy: f64x4| {
@@ -320,7 +348,7 @@ pub fn capsule_touches_rect_x4(a: (f64x4, f64x4), b: (f64x4, f64x4), h: [f64; 2]
                 .cmp_le(nx.abs() * hx + ny.abs() * hy)
     };
     let boxed = x0.cmp_le(gx) & x1.cmp_ge(-gx) & y0.cmp_le(gy) & y1.cmp_ge(-gy);
-    let r2 = f64x4::splat(r * r);
+    let r2 = r * r;
     let (abx, aby) = (bx - ax, by - ay);
     let len2 = abx * abx + aby * aby;
     let corner = |cx: f64x4, cy: f64x4| {

@@ -6,7 +6,7 @@
 //!   rectangle obstacles, queries) and [`path_file`]: planners' solutions;
 //! - [`checker`]: the fast exact validity checker of a planar capsule arm
 //!   ([`checker::PlanarArmChecker`]), built from a scene or a robot model;
-//! - [`bench`]: the validity-check benchmark (`waymaker bench validity`).
+//! - [`bench`](mod@bench): the validity-check benchmark (`waymaker bench validity`).
 //!
 //! ```
 //! use waymaker::{MotionValidator, StateValidityChecker};

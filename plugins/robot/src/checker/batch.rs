@@ -115,15 +115,30 @@ impl PlanarArmChecker {
     ) -> i32 {
         let start = alive;
         let done = |alive: i32| alive == 0 || (stop && alive != start);
-        // Forward kinematics, one state per lane.
+        // Forward kinematics, one state per lane, summing each group's link
+        // vectors in the order of the single check's `chain_sum`.
         let mut theta = f64x4::ZERO;
         (x[0], y[0]) = (f64x4::splat(self.base[0]), f64x4::splat(self.base[1]));
-        for (i, link) in links.iter().enumerate() {
-            theta += f64x4::from([qs[0][i], qs[1][i], qs[2][i], qs[3][i]]);
-            let (s, c) = sin_cos_x4(theta);
-            let length = f64x4::splat(link.length);
-            x[i + 1] = x[i] + length * c;
-            y[i + 1] = y[i] + length * s;
+        let zero = (f64x4::ZERO, f64x4::ZERO);
+        for (g, group) in links.chunks(LANES).enumerate() {
+            let first = g * LANES;
+            let mut d = [zero; LANES];
+            for (l, link) in group.iter().enumerate() {
+                let i = first + l;
+                theta += f64x4::from([qs[0][i], qs[1][i], qs[2][i], qs[3][i]]);
+                let (s, c) = sin_cos_x4(theta);
+                let length = f64x4::splat(link.length);
+                d[l] = (length * c, length * s);
+            }
+            let pair = |l: usize| {
+                let before = if l >= 1 { d[l - 1] } else { zero };
+                (d[l].0 + before.0, d[l].1 + before.1)
+            };
+            for l in 0..group.len() {
+                let (now, before) = (pair(l), if l >= 2 { pair(l - 2) } else { zero });
+                x[first + l + 1] = (now.0 + before.0) + x[first];
+                y[first + l + 1] = (now.1 + before.1) + y[first];
+            }
         }
         // Links against obstacles: each joint is moved into the obstacle's
         // frame once and serves the two links that meet there; the exact
