@@ -65,8 +65,6 @@ struct LinkData {
     length: f64,
     /// `radius + margin`: the capsule–rectangle contact distance.
     reach: f64,
-    /// Range of this link's pairs in `PlanarArmChecker::pairs`.
-    pairs: (u32, u32),
 }
 
 /// The segments of [`LANES`] consecutive links, one per lane: link `l`
@@ -118,6 +116,33 @@ fn starts(v: f64x4, p: f64) -> f64x4 {
     f64x4::from([p, v0, v1, v2])
 }
 
+/// The world-frame bounds of a rectangle grown by a link's reach, padded by
+/// a few rounding errors: a link whose bounding box misses them is farther
+/// than its reach from the rectangle, so the exact test (computed in the
+/// obstacle's frame) cannot find a contact either.
+#[derive(Clone, Copy, Debug)]
+struct WorldBounds {
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+impl WorldBounds {
+    fn of(ob: &RectObstacle, reach: f64) -> Self {
+        let (sin, cos) = ob.angle.sin_cos();
+        let [hx, hy] = ob.half_extents;
+        let [cx, cy] = ob.center;
+        // The rotated rectangle's world half extents, grown and padded.
+        let wx = cos.abs() * hx + sin.abs() * hy + reach;
+        let wy = sin.abs() * hx + cos.abs() * hy + reach;
+        let pad = |c: f64, w: f64| 1e-12 * (1.0 + c.abs() + w);
+        let (px, py) = (pad(cx, wx), pad(cy, wy));
+        Self {
+            lo: [cx - wx - px, cy - wy - py],
+            hi: [cx + wx + px, cy + wy + py],
+        }
+    }
+}
+
 /// One link against [`LANES`] of the obstacles it can reach, one per lane,
 /// structure of arrays. Unused lanes hold bounds that every box test
 /// separates (`lo = +inf`, `hi = -inf`).
@@ -125,10 +150,10 @@ fn starts(v: f64x4, p: f64) -> f64x4 {
 struct ObstacleBlock {
     /// The link's group and lane.
     link: (u32, u32),
+    /// The number of obstacles in the block (the lanes in use).
+    len: u32,
     reach: f64,
-    /// World bounds of each rectangle grown by the link's reach, padded by
-    /// a few rounding errors: the link's bounding box misses them only if
-    /// the exact test (in the obstacle's frame) could not find a contact.
+    /// Each rectangle's [`WorldBounds`] for this link.
     lo_x: f64x4,
     hi_x: f64x4,
     lo_y: f64x4,
@@ -145,6 +170,7 @@ impl ObstacleBlock {
     fn empty(link: usize, reach: f64) -> Self {
         Self {
             link: ((link / LANES) as u32, (link % LANES) as u32),
+            len: 0,
             reach,
             lo_x: f64x4::splat(f64::INFINITY),
             hi_x: f64x4::splat(f64::NEG_INFINITY),
@@ -163,21 +189,23 @@ impl ObstacleBlock {
         let (sin, cos) = ob.angle.sin_cos();
         let [hx, hy] = ob.half_extents;
         let [cx, cy] = ob.center;
-        // The rotated rectangle's world half extents, grown and padded.
-        let wx = cos.abs() * hx + sin.abs() * hy + self.reach;
-        let wy = sin.abs() * hx + cos.abs() * hy + self.reach;
-        let pad = |c: f64, w: f64| 1e-12 * (1.0 + c.abs() + w);
-        let (px, py) = (pad(cx, wx), pad(cy, wy));
-        self.lo_x.as_array_mut()[lane] = cx - wx - px;
-        self.hi_x.as_array_mut()[lane] = cx + wx + px;
-        self.lo_y.as_array_mut()[lane] = cy - wy - py;
-        self.hi_y.as_array_mut()[lane] = cy + wy + py;
+        let bounds = WorldBounds::of(ob, self.reach);
+        self.lo_x.as_array_mut()[lane] = bounds.lo[0];
+        self.hi_x.as_array_mut()[lane] = bounds.hi[0];
+        self.lo_y.as_array_mut()[lane] = bounds.lo[1];
+        self.hi_y.as_array_mut()[lane] = bounds.hi[1];
         self.center_x.as_array_mut()[lane] = cx;
         self.center_y.as_array_mut()[lane] = cy;
         self.cos.as_array_mut()[lane] = cos;
         self.sin.as_array_mut()[lane] = sin;
         self.half_x.as_array_mut()[lane] = hx;
         self.half_y.as_array_mut()[lane] = hy;
+        self.len = self.len.max(lane as u32 + 1);
+    }
+
+    /// The index of the block's link.
+    fn link_index(&self) -> usize {
+        self.link.0 as usize * LANES + self.link.1 as usize
     }
 
     /// Whether the link touches one of the obstacles: its bounding box
@@ -209,15 +237,6 @@ impl ObstacleBlock {
     }
 }
 
-#[derive(Clone, Copy, Debug)]
-struct PairData {
-    other: u32,
-    /// `r_i + r_j + margin`.
-    contact: f64,
-    /// Its square.
-    contact2: f64,
-}
-
 /// One link against the earlier links of one [`LinkSegments`] group that
 /// it must not touch (the lanes in `lanes`).
 #[derive(Clone, Copy, Debug)]
@@ -235,6 +254,11 @@ struct PairStep {
 }
 
 impl PairStep {
+    /// The index of the later link.
+    fn link_index(&self) -> usize {
+        self.link.0 as usize * LANES + self.link.1 as usize
+    }
+
     /// Whether the link touches one of the lanes' links: bounding boxes
     /// grown by the contact distance on every lane at once, then the exact
     /// segment distance where they overlap.
@@ -402,37 +426,28 @@ impl PlanarArmCheckerBuilder {
         let reaches =
             |link: usize, ob: usize| base_dist2[ob] <= reach_limits[link] * reach_limits[link];
 
-        let mut pairs = Vec::new();
-        let mut links = Vec::with_capacity(n);
-        for (i, l) in self.links.iter().enumerate() {
-            let start = pairs.len() as u32;
-            if self.self_collision {
-                for j in 0..i.saturating_sub(1) {
-                    if self.allowed_pairs.contains(&(j, i)) {
-                        continue;
-                    }
-                    let contact = l.radius + self.links[j].radius + self.margin;
-                    pairs.push(PairData {
-                        other: j as u32,
-                        contact,
-                        contact2: contact * contact,
-                    });
-                }
-            }
-            links.push(LinkData {
+        let links: Vec<LinkData> = self
+            .links
+            .iter()
+            .map(|l| LinkData {
                 length: l.length,
                 reach: l.radius + self.margin,
-                pairs: (start, pairs.len() as u32),
-            });
-        }
+            })
+            .collect();
         let groups = n.div_ceil(LANES);
         let mut group_lengths = vec![f64x4::ZERO; groups];
         for (i, link) in links.iter().enumerate() {
             group_lengths[i / LANES].as_array_mut()[i % LANES] = link.length;
         }
-        // One step per link and group of earlier links it is tested with.
+        // One step per link and group of earlier links it must not touch:
+        // the non-adjacent ones (`j + 2 <= i`) that are not allowed.
         let mut pair_steps = Vec::new();
-        for (i, link) in links.iter().enumerate() {
+        for (i, link) in self
+            .links
+            .iter()
+            .enumerate()
+            .filter(|_| self.self_collision)
+        {
             for group in 0..groups {
                 let mut step = PairStep {
                     link: ((i / LANES) as u32, (i % LANES) as u32),
@@ -441,13 +456,12 @@ impl PlanarArmCheckerBuilder {
                     contact: f64x4::ZERO,
                     contact2: f64x4::ZERO,
                 };
-                for pair in &pairs[link.pairs.0 as usize..link.pairs.1 as usize] {
-                    let j = pair.other as usize;
-                    if j / LANES == group {
-                        step.lanes |= 1 << (j % LANES);
-                        step.contact.as_array_mut()[j % LANES] = pair.contact;
-                        step.contact2.as_array_mut()[j % LANES] = pair.contact2;
-                    }
+                let earlier = group * LANES..((group + 1) * LANES).min(i.saturating_sub(1));
+                for j in earlier.filter(|&j| !self.allowed_pairs.contains(&(j, i))) {
+                    let contact = link.radius + self.links[j].radius + self.margin;
+                    step.lanes |= 1 << (j % LANES);
+                    step.contact.as_array_mut()[j % LANES] = contact;
+                    step.contact2.as_array_mut()[j % LANES] = contact * contact;
                 }
                 if step.lanes != 0 {
                     pair_steps.push(step);
@@ -474,30 +488,13 @@ impl PlanarArmCheckerBuilder {
             .map(Step::Obstacles)
             .chain(pair_steps.into_iter().map(Step::Pairs))
             .collect();
-        // The batched check takes each obstacle from the first link that
-        // can reach it to the tip.
-        let mut batch_obstacles = Vec::new();
-        for (k, ob) in self.obstacles.iter().enumerate() {
-            if let Some(first) = (0..n).position(|i| reaches(i, k)) {
-                let (sin, cos) = ob.angle.sin_cos();
-                batch_obstacles.push(batch::BatchObstacle {
-                    center: ob.center,
-                    cos,
-                    sin,
-                    half: ob.half_extents,
-                    first_link: first as u32,
-                });
-            }
-        }
         let mut checker = PlanarArmChecker {
             base: self.base,
             limits,
             links,
             group_lengths,
-            pairs,
             margin: self.margin,
             order,
-            batch_obstacles,
         };
         checker.order_steps_by_rejections();
         Ok(checker)
@@ -513,13 +510,9 @@ pub struct PlanarArmChecker {
     links: Vec<LinkData>,
     /// The link lengths, [`LANES`] per group (0 past the last link).
     group_lengths: Vec<f64x4>,
-    /// Each link's pairs one by one, for the batched check.
-    pairs: Vec<PairData>,
     margin: f64,
     /// The steps of the check, the ones that reject most often first.
     order: Vec<Step>,
-    /// The obstacles one by one, for the batched check.
-    batch_obstacles: Vec<batch::BatchObstacle>,
 }
 
 thread_local! {
@@ -603,9 +596,14 @@ impl PlanarArmChecker {
     }
 
     /// Runs `f` with scratch for the arm's link groups: on the stack up to
-    /// [`MAX_STACK_LINKS`] links, a reused thread-local buffer beyond.
+    /// [`MAX_STACK_LINKS`] links (a small buffer for short arms), a reused
+    /// thread-local buffer beyond.
     fn with_scratch<R>(&self, f: impl FnOnce(&mut [LinkSegments]) -> R) -> R {
         let groups = groups_of(self.links.len());
+        if groups <= 2 {
+            let mut scratch = [LinkSegments::ZERO; 2];
+            return f(&mut scratch[..groups]);
+        }
         if groups <= groups_of(MAX_STACK_LINKS) {
             let mut scratch = [LinkSegments::ZERO; groups_of(MAX_STACK_LINKS)];
             return f(&mut scratch[..groups]);

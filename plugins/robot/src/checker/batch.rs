@@ -14,19 +14,8 @@
 
 use wide::{f64x4, CmpGe, CmpLe};
 
-use super::{LinkData, PlanarArmChecker, LANES};
-use crate::geometry::{capsule_touches_rect_x4, capsules_touch_x4, sin_cos_x4};
-
-/// One obstacle as the batched check reads it, with the first link that
-/// can reach it.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct BatchObstacle {
-    pub center: [f64; 2],
-    pub cos: f64,
-    pub sin: f64,
-    pub half: [f64; 2],
-    pub first_link: u32,
-}
+use super::{LinkData, PlanarArmChecker, Step, LANES};
+use crate::geometry::{capsule_touches_rect_lanes, capsules_touch_lanes, sin_cos_x4};
 
 /// All four lanes.
 const ALL_LANES: i32 = (1 << LANES) - 1;
@@ -140,63 +129,68 @@ impl PlanarArmChecker {
                 y[first + l + 1] = (now.1 + before.1) + y[first];
             }
         }
-        // Links against obstacles: each joint is moved into the obstacle's
-        // frame once and serves the two links that meet there; the exact
-        // test runs, on all lanes at once, only where a lane's box test
-        // cannot separate.
-        for ob in &self.batch_obstacles {
-            let (cx, cy) = (f64x4::splat(ob.center[0]), f64x4::splat(ob.center[1]));
-            let (cos, sin) = (f64x4::splat(ob.cos), f64x4::splat(ob.sin));
-            let local = |px: f64x4, py: f64x4| {
-                let (dx, dy) = (px - cx, py - cy);
-                (cos * dx + sin * dy, cos * dy - sin * dx)
-            };
-            let first = ob.first_link as usize;
-            let mut a = local(x[first], y[first]);
-            for (i, link) in links.iter().enumerate().skip(first) {
-                let b = local(x[i + 1], y[i + 1]);
-                let gx = f64x4::splat(ob.half[0] + link.reach);
-                let gy = f64x4::splat(ob.half[1] + link.reach);
-                let hit = a.0.fast_min(b.0).cmp_le(gx)
-                    & a.0.fast_max(b.0).cmp_ge(-gx)
-                    & a.1.fast_min(b.1).cmp_le(gy)
-                    & a.1.fast_max(b.1).cmp_ge(-gy);
-                if hit.move_mask() & alive != 0 {
-                    alive &= !capsule_touches_rect_x4(a, b, ob.half, link.reach);
-                    if done(alive) {
-                        return alive;
+        // The single check's steps in its order, each (link, obstacle) or
+        // (link, link) pair of a step on the four states at once: the
+        // bounding-box test first, the exact test only where it cannot
+        // separate an alive lane.
+        for step in &self.order {
+            match step {
+                Step::Obstacles(block) => {
+                    let i = block.link_index();
+                    for l in 0..block.len as usize {
+                        let lane = |v: &f64x4| f64x4::splat(v.as_array_ref()[l]);
+                        let near = x[i].fast_min(x[i + 1]).cmp_le(lane(&block.hi_x))
+                            & x[i].fast_max(x[i + 1]).cmp_ge(lane(&block.lo_x))
+                            & y[i].fast_min(y[i + 1]).cmp_le(lane(&block.hi_y))
+                            & y[i].fast_max(y[i + 1]).cmp_ge(lane(&block.lo_y));
+                        let near = near.move_mask() & alive;
+                        if near == 0 {
+                            continue;
+                        }
+                        let (cx, cy) = (lane(&block.center_x), lane(&block.center_y));
+                        let (cos, sin) = (lane(&block.cos), lane(&block.sin));
+                        let local = |px: f64x4, py: f64x4| {
+                            let (dx, dy) = (px - cx, py - cy);
+                            (cos * dx + sin * dy, cos * dy - sin * dx)
+                        };
+                        let (a, b) = (local(x[i], y[i]), local(x[i + 1], y[i + 1]));
+                        let half = (lane(&block.half_x), lane(&block.half_y));
+                        let reach = f64x4::splat(block.reach);
+                        alive &= !(near & capsule_touches_rect_lanes(a, b, half, reach));
+                        if done(alive) {
+                            return alive;
+                        }
                     }
                 }
-                a = b;
-            }
-        }
-        // Self-collision: bounding boxes grown by the contact distance,
-        // then the exact test where they overlap.
-        for (i, link) in links.iter().enumerate() {
-            let (s0, s1) = link.pairs;
-            if s0 == s1 {
-                continue;
-            }
-            let (ax0, ax1) = (x[i].fast_min(x[i + 1]), x[i].fast_max(x[i + 1]));
-            let (ay0, ay1) = (y[i].fast_min(y[i + 1]), y[i].fast_max(y[i + 1]));
-            for pair in &self.pairs[s0 as usize..s1 as usize] {
-                let j = pair.other as usize;
-                let e = f64x4::splat(pair.contact);
-                let overlap = x[j].fast_min(x[j + 1]).cmp_le(ax1 + e)
-                    & x[j].fast_max(x[j + 1]).cmp_ge(ax0 - e)
-                    & y[j].fast_min(y[j + 1]).cmp_le(ay1 + e)
-                    & y[j].fast_max(y[j + 1]).cmp_ge(ay0 - e);
-                if overlap.move_mask() & alive != 0 {
-                    let touch = capsules_touch_x4(
-                        (x[j], y[j]),
-                        (x[j + 1], y[j + 1]),
-                        (x[i], y[i]),
-                        (x[i + 1], y[i + 1]),
-                        pair.contact2,
-                    );
-                    alive &= !touch;
-                    if done(alive) {
-                        return alive;
+                Step::Pairs(pairs) => {
+                    let i = pairs.link_index();
+                    let (ax0, ax1) = (x[i].fast_min(x[i + 1]), x[i].fast_max(x[i + 1]));
+                    let (ay0, ay1) = (y[i].fast_min(y[i + 1]), y[i].fast_max(y[i + 1]));
+                    let mut lanes = pairs.lanes;
+                    while lanes != 0 {
+                        let l = lanes.trailing_zeros() as usize;
+                        lanes &= lanes - 1;
+                        let j = pairs.group as usize * LANES + l;
+                        let e = f64x4::splat(pairs.contact.as_array_ref()[l]);
+                        let overlap = x[j].fast_min(x[j + 1]).cmp_le(ax1 + e)
+                            & x[j].fast_max(x[j + 1]).cmp_ge(ax0 - e)
+                            & y[j].fast_min(y[j + 1]).cmp_le(ay1 + e)
+                            & y[j].fast_max(y[j + 1]).cmp_ge(ay0 - e);
+                        let overlap = overlap.move_mask() & alive;
+                        if overlap == 0 {
+                            continue;
+                        }
+                        let touch = capsules_touch_lanes(
+                            (x[j], y[j]),
+                            (x[j + 1], y[j + 1]),
+                            (x[i], y[i]),
+                            (x[i + 1], y[i + 1]),
+                            f64x4::splat(pairs.contact2.as_array_ref()[l]),
+                        );
+                        alive &= !(overlap & touch);
+                        if done(alive) {
+                            return alive;
+                        }
                     }
                 }
             }
