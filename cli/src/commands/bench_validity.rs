@@ -16,6 +16,9 @@ pub struct Args {
     /// Seed of the state sampler.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Timed passes over the same states; each figure is the median pass.
+    #[arg(long, default_value_t = waymaker_robot::bench::DEFAULT_PASSES)]
+    pub passes: usize,
 }
 
 /// Runs the benchmark and prints its JSON.
@@ -23,7 +26,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.states == 0 {
         return super::usage("--states must be at least 1");
     }
-    let result = waymaker_robot::bench::validity_benchmark(&args.scene, args.states, args.seed)?;
+    if args.passes == 0 {
+        return super::usage("--passes must be at least 1");
+    }
+    let result = waymaker_robot::bench::validity_benchmark(
+        &args.scene,
+        args.states,
+        args.seed,
+        args.passes,
+    )?;
     println!("{}", serde_json::to_string(&result)?);
     Ok(())
 }

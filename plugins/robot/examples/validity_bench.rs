@@ -15,7 +15,7 @@ fn main() -> waymaker::Result<()> {
     }
     for scene in &scenes {
         for r in 0..repeats {
-            let result = waymaker_robot::bench::validity_benchmark(scene, n, 1 + r as u64)?;
+            let result = waymaker_robot::bench::validity_benchmark(scene, n, 1 + r as u64, 1)?;
             println!("{}", serde_json::to_string(&result).expect("serializable"));
         }
     }

@@ -23,8 +23,14 @@ pub struct ValidityBenchmark {
     /// Number of states checked.
     pub n_states: usize,
     /// Mean wall-clock nanoseconds per `is_valid` call (state generation
-    /// excluded).
+    /// excluded), in the median of `passes` timed passes over the same
+    /// states.
     pub ns_per_check: f64,
+    /// The same in the fastest pass.
+    pub ns_per_check_min: f64,
+    /// Timed passes over the states (each checker's figures are its median
+    /// pass, so that a burst of load from other processes moves them less).
+    pub passes: usize,
     /// Fraction of the states that are valid.
     pub valid_fraction: f64,
     /// Mean nanoseconds of the forward kinematics alone (all joint
@@ -121,29 +127,56 @@ impl StateValidityChecker for PlainChecker {
     }
 }
 
+/// Timed passes of [`validity_benchmark`] unless told otherwise.
+pub const DEFAULT_PASSES: usize = 5;
+
 /// Benchmarks the scene's fast checker on `n_states` uniform random states
-/// within the joint limits (seeded), one thread.
+/// within the joint limits (seeded), one thread, in `passes` timed passes
+/// over the same states.
 pub fn validity_benchmark(
     scene_path: &Path,
     n_states: usize,
     seed: u64,
+    passes: usize,
 ) -> Result<ValidityBenchmark> {
     let scene = PlanningScene::from_json_file(scene_path)?;
-    Ok(benchmark_scene(&scene, n_states, seed))
+    Ok(benchmark_scene(&scene, n_states, seed, passes))
+}
+
+/// The median and the smallest of `passes` (at least one) runs of `time`,
+/// which returns ns per state and the number of valid states (the same in
+/// every pass).
+fn median_pass(passes: usize, mut time: impl FnMut() -> (f64, usize)) -> (f64, f64, usize) {
+    let (mut times, mut valid) = (Vec::new(), 0);
+    for _ in 0..passes.max(1) {
+        let (ns, v) = time();
+        times.push(ns);
+        valid = v;
+    }
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], times[0], valid)
 }
 
 /// As [`validity_benchmark`] on a scene already loaded.
-pub fn benchmark_scene(scene: &PlanningScene, n_states: usize, seed: u64) -> ValidityBenchmark {
+pub fn benchmark_scene(
+    scene: &PlanningScene,
+    n_states: usize,
+    seed: u64,
+    passes: usize,
+) -> ValidityBenchmark {
     let checker = scene.validity_checker();
-    let (ns_per_check, valid) = time_checker(&checker, n_states, seed);
-    let (batch_ns_per_check, batch_valid) = time_batched(&checker, n_states, seed);
+    let (ns_per_check, ns_per_check_min, valid) =
+        median_pass(passes, || time_checker(&checker, n_states, seed));
+    let (batch_ns_per_check, _, batch_valid) =
+        median_pass(passes, || time_batched(&checker, n_states, seed));
     assert_eq!(
         batch_valid, valid,
         "the batched check disagrees with the single one"
     );
     let fk_ns = time_fk(scene, n_states.min(1 << 20), seed);
-    let (reference_ns_per_check, reference_valid) =
-        time_checker(&PlainChecker::new(scene), n_states, seed);
+    let plain = PlainChecker::new(scene);
+    let (reference_ns_per_check, _, reference_valid) =
+        median_pass(passes, || time_checker(&plain, n_states, seed));
     debug_assert_eq!(reference_valid, valid);
     let parry = crate::parry_checker::ParryChecker::from_scene(scene)
         .expect("a validated scene builds the parry checker");
@@ -152,6 +185,8 @@ pub fn benchmark_scene(scene: &PlanningScene, n_states: usize, seed: u64) -> Val
         scene: scene.name.clone(),
         n_states,
         ns_per_check,
+        ns_per_check_min,
+        passes: passes.max(1),
         valid_fraction: if n_states == 0 {
             0.0
         } else {
@@ -256,4 +291,26 @@ fn time_fk(scene: &PlanningScene, n_states: usize, seed: u64) -> f64 {
     }
     black_box(sink);
     elapsed * 1e9 / n_states.max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prints_the_readme_keys_and_the_median_pass() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/bench/arm4-obs4.json");
+        let result = validity_benchmark(&path, 3000, 7, 3).unwrap();
+        assert_eq!((result.n_states, result.passes), (3000, 3));
+        assert!(result.ns_per_check_min <= result.ns_per_check);
+        assert!(result.valid_fraction > 0.0 && result.valid_fraction < 1.0);
+        let json = serde_json::to_value(&result).unwrap();
+        for key in ["scene", "n_states", "ns_per_check", "valid_fraction"] {
+            assert!(json.get(key).is_some(), "missing {key}");
+        }
+        // The same states give the same answers whatever the pass count.
+        let once = validity_benchmark(&path, 3000, 7, 1).unwrap();
+        assert_eq!(once.valid_fraction, result.valid_fraction);
+    }
 }
