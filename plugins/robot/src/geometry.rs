@@ -146,13 +146,10 @@ pub fn segment_segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2])
 
 /// Whether the segments `a b` and `c d` come within `contact` of each other
 /// (`contact2 = contact²`), i.e. whether capsules around them whose radii sum
-/// to `contact` touch or overlap. The same question as
+/// to `contact` touch or overlap: the same question as
 /// `segment_segment_dist2(a, b, c, d) <= contact2`, answered without a
-/// division or a branch: the four end-point-to-segment tests run in the
-/// lanes of one vector (a point is within `contact` of a segment when it is
-/// within `contact` of the nearer end, or projects inside the segment with
-/// `cross² <= contact² len²`), and the same lanes' cross products are the
-/// orientations of the proper-crossing test.
+/// division or a branch. One lane of [`capsules_touch_lanes`], the test the
+/// checker runs.
 ///
 /// ```
 /// use waymaker_robot::geometry::capsules_touch;
@@ -164,28 +161,15 @@ pub fn segment_segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2])
 /// ```
 #[inline(always)]
 pub fn capsules_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2], contact2: f64) -> bool {
-    // Lane k tests point p_k against the segment s0_k -> s1_k.
-    let p = (
-        f64x4::from([a[0], b[0], c[0], d[0]]),
-        f64x4::from([a[1], b[1], c[1], d[1]]),
+    let splat = |p: [f64; 2]| (f64x4::splat(p[0]), f64x4::splat(p[1]));
+    let lanes = capsules_touch_lanes(
+        splat(a),
+        splat(b),
+        splat(c),
+        splat(d),
+        f64x4::splat(contact2),
     );
-    let s0 = (
-        f64x4::from([c[0], c[0], a[0], a[0]]),
-        f64x4::from([c[1], c[1], a[1], a[1]]),
-    );
-    let s1 = (
-        f64x4::from([d[0], d[0], b[0], b[0]]),
-        f64x4::from([d[1], d[1], b[1], b[1]]),
-    );
-    let (near, cross) = point_near_segment_x4(p, s0, s1, f64x4::splat(contact2));
-    if near.any() {
-        return true;
-    }
-    // Proper crossing: a and b strictly on opposite sides of c d, and c and
-    // d strictly on opposite sides of a b (lanes 0-1 and 2-3 of `cross`).
-    let o = cross.to_array();
-    let opposite = |x: f64, y: f64| (x > 0.0 && y < 0.0) || (x < 0.0 && y > 0.0);
-    opposite(o[0], o[1]) && opposite(o[2], o[3])
+    lanes & 1 != 0
 }
 
 /// Squared distance from point `p` to the axis-aligned rectangle
@@ -228,30 +212,27 @@ pub fn segment_rect_dist2(a: [f64; 2], b: [f64; 2], h: [f64; 2]) -> f64 {
 
 /// Whether the capsule of segment `a b` and radius `r` touches or overlaps
 /// the rectangle `[-h, h]` at the origin, i.e. whether the segment meets the
-/// rectangle rounded by `r`: the union of the rectangle grown by `r` along x,
-/// the one grown along y, and the four corner discs. Rejects on the
-/// rectangle grown by `r` first; only the corner regions need a distance.
+/// rectangle rounded by `r`: the same question as `segment_rect_dist2(a, b,
+/// h) <= r * r`, answered without a branch. One lane of
+/// [`capsule_touches_rect_lanes`], the test the checker runs.
+///
+/// ```
+/// use waymaker_robot::geometry::capsule_touches_rect;
+/// // A segment 0.05 beyond the right side of a unit square, then one that
+/// // misses the rounded corner.
+/// assert!(capsule_touches_rect([1.05, -2.0], [1.05, 2.0], [1.0, 1.0], 0.05));
+/// assert!(!capsule_touches_rect([1.2, 1.2], [2.0, 1.2], [1.0, 1.0], 0.25));
+/// ```
 #[inline(always)]
 pub fn capsule_touches_rect(a: [f64; 2], b: [f64; 2], h: [f64; 2], r: f64) -> bool {
-    let (gx, gy) = (h[0] + r, h[1] + r);
-    if a[0].min(b[0]) > gx || a[0].max(b[0]) < -gx || a[1].min(b[1]) > gy || a[1].max(b[1]) < -gy {
-        return false;
-    }
-    if segment_meets_rect(a, b, [gx, h[1]]) || segment_meets_rect(a, b, [h[0], gy]) {
-        return true;
-    }
-    let r2 = r * r;
-    point_segment_dist2([h[0], h[1]], a, b) <= r2
-        || point_segment_dist2([-h[0], h[1]], a, b) <= r2
-        || point_segment_dist2([h[0], -h[1]], a, b) <= r2
-        || point_segment_dist2([-h[0], -h[1]], a, b) <= r2
+    let splat = |p: [f64; 2]| (f64x4::splat(p[0]), f64x4::splat(p[1]));
+    capsule_touches_rect_lanes(splat(a), splat(b), splat(h), f64x4::splat(r)) & 1 != 0
 }
 
 /// Per lane, whether point `p` is within `sqrt(e2)` of the segment
 /// `s0 -> s1` (within it of the nearer end, or projecting inside the
 /// segment with `cross² <= e2 len²`), and the cross product `(p - s0) ×
-/// (s1 - s0)`: the lane test of [`capsules_touch`] and
-/// [`capsules_touch_x4`].
+/// (s1 - s0)`: the lane test of [`capsules_touch_lanes`].
 #[inline(always)]
 fn point_near_segment_x4(
     p: (f64x4, f64x4),
@@ -276,23 +257,14 @@ fn point_near_segment_x4(
     )
 }
 
-/// [`capsules_touch`] for four segment pairs at once, one per lane: bit `l`
-/// of the result is `capsules_touch` of lane `l`, computed with the same
-/// operations in the same order. Each argument is a segment end point as
-/// `(x, y)` lanes.
-#[inline(always)]
-pub fn capsules_touch_x4(
-    a: (f64x4, f64x4),
-    b: (f64x4, f64x4),
-    c: (f64x4, f64x4),
-    d: (f64x4, f64x4),
-    contact2: f64,
-) -> i32 {
-    capsules_touch_lanes(a, b, c, d, f64x4::splat(contact2))
-}
-
-/// [`capsules_touch_x4`] with a contact distance per lane (`contact2` holds
-/// the squares): lane `l` tests segments `a_l b_l` and `c_l d_l`.
+/// [`capsules_touch`] of four segment pairs at once, one per lane: bit `l`
+/// of the result says whether segments `a_l b_l` and `c_l d_l` come within
+/// `sqrt(contact2_l)` of each other. Each argument is a segment end point
+/// as `(x, y)` lanes. The four end-point-to-segment tests (a point is
+/// within the contact distance of a segment when it is within it of the
+/// nearer end, or projects inside the segment with `cross² <= contact²
+/// len²`) and their cross products, which are also the orientations of the
+/// proper-crossing test.
 #[inline(always)]
 pub fn capsules_touch_lanes(
     a: (f64x4, f64x4),
@@ -310,15 +282,6 @@ pub fn capsules_touch_lanes(
     let opposite =
         |x: f64x4, y: f64x4| (x.cmp_gt(zero) & y.cmp_lt(zero)) | (x.cmp_lt(zero) & y.cmp_gt(zero));
     (n0 | n1 | n2 | n3 | (opposite(o0, o1) & opposite(o2, o3))).move_mask()
-}
-
-/// [`capsule_touches_rect`] of four segments (one per lane, in the
-/// rectangle's frame) against the same rectangle `[-h, h]`, radius `r`: bit
-/// `l` of the result is lane `l`'s answer, with the same operations.
-#[inline(always)]
-pub fn capsule_touches_rect_x4(a: (f64x4, f64x4), b: (f64x4, f64x4), h: [f64; 2], r: f64) -> i32 {
-    let splat = f64x4::splat;
-    capsule_touches_rect_lanes(a, b, (splat(h[0]), splat(h[1])), splat(r))
 }
 
 /// [`capsule_touches_rect`] of four segments against four rectangles, lane
@@ -413,6 +376,35 @@ mod tests {
             let d2 = segment_segment_dist2(a, b, c, d);
             prop_assume!((d2.sqrt() - e).abs() > 1e-12);
             prop_assert_eq!(capsules_touch(a, b, c, d, e * e), d2 <= e * e);
+        }
+
+        /// The branch-free capsule–rectangle test answers what the distance
+        /// says, except within rounding of the radius.
+        #[test]
+        fn capsule_touches_rect_agrees_with_the_segment_distance(
+            a in point(), b in point(), h in prop::array::uniform2(0.0f64..0.5), r in 0.0f64..0.3
+        ) {
+            let d2 = segment_rect_dist2(a, b, h);
+            prop_assume!((d2.sqrt() - r).abs() > 1e-12);
+            prop_assert_eq!(capsule_touches_rect(a, b, h, r), d2 <= r * r);
+        }
+
+        /// Each lane of the four-wide tests answers its own question.
+        #[test]
+        fn lanes_are_independent(
+            a in prop::array::uniform4(point()), b in prop::array::uniform4(point()),
+            c in prop::array::uniform4(point()), d in prop::array::uniform4(point()),
+            e in prop::array::uniform4(0.0f64..0.5)
+        ) {
+            let x = |p: &[[f64; 2]; 4]| (f64x4::from(p.map(|p| p[0])), f64x4::from(p.map(|p| p[1])));
+            let pairs = capsules_touch_lanes(x(&a), x(&b), x(&c), x(&d), f64x4::from(e.map(|e| e * e)));
+            let half = (f64x4::from(c.map(|c| c[0].abs())), f64x4::from(c.map(|c| c[1].abs())));
+            let rects = capsule_touches_rect_lanes(x(&a), x(&b), half, f64x4::from(e));
+            for l in 0..4 {
+                prop_assert_eq!(pairs >> l & 1 != 0, capsules_touch(a[l], b[l], c[l], d[l], e[l] * e[l]));
+                let h = [c[l][0].abs(), c[l][1].abs()];
+                prop_assert_eq!(rects >> l & 1 != 0, capsule_touches_rect(a[l], b[l], h, e[l]));
+            }
         }
 
         /// Touching segments (an end point on the other segment) touch at
