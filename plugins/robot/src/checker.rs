@@ -108,6 +108,12 @@ fn chain_sum(v: f64x4, p: f64) -> f64x4 {
     (pairs + f64x4::from([0.0, 0.0, s0, s1])) + f64x4::splat(p)
 }
 
+/// Lane `lane` of `v` in every lane.
+#[inline(always)]
+fn broadcast(v: &f64x4, lane: usize) -> f64x4 {
+    f64x4::splat(v.as_array_ref()[lane])
+}
+
 /// `[p, v_0, v_1, v_2]`: the start points of the links whose end points
 /// are `v`, the first starting at `p`.
 #[inline(always)]
@@ -148,8 +154,8 @@ impl WorldBounds {
 /// separates (`lo = +inf`, `hi = -inf`).
 #[derive(Clone, Copy, Debug)]
 struct ObstacleBlock {
-    /// The link's group and lane.
-    link: (u32, u32),
+    /// The link (group `link / LANES`, lane `link % LANES`).
+    link: u32,
     /// The number of obstacles in the block (the lanes in use).
     len: u32,
     reach: f64,
@@ -169,7 +175,7 @@ struct ObstacleBlock {
 impl ObstacleBlock {
     fn empty(link: usize, reach: f64) -> Self {
         Self {
-            link: ((link / LANES) as u32, (link % LANES) as u32),
+            link: link as u32,
             len: 0,
             reach,
             lo_x: f64x4::splat(f64::INFINITY),
@@ -203,20 +209,17 @@ impl ObstacleBlock {
         self.len = self.len.max(lane as u32 + 1);
     }
 
-    /// The index of the block's link.
-    fn link_index(&self) -> usize {
-        self.link.0 as usize * LANES + self.link.1 as usize
-    }
-
     /// Whether the link touches one of the obstacles: its bounding box
     /// against the grown rectangles' on every lane at once, then, where
     /// that cannot separate, the exact test in each obstacle's frame (the
     /// batched check's test, operation for operation).
     #[inline(always)]
     fn touched(&self, groups: &[LinkSegments]) -> bool {
-        let (g, l) = (self.link.0 as usize, self.link.1 as usize);
-        let one = &groups[g];
-        let lane = |v: &f64x4| f64x4::splat(v.as_array_ref()[l]);
+        let (one, l) = (
+            &groups[self.link as usize / LANES],
+            self.link as usize % LANES,
+        );
+        let lane = |v: &f64x4| broadcast(v, l);
         let hit = lane(&one.x0).cmp_le(self.hi_x)
             & lane(&one.x1).cmp_ge(self.lo_x)
             & lane(&one.y0).cmp_le(self.hi_y)
@@ -241,8 +244,8 @@ impl ObstacleBlock {
 /// it must not touch (the lanes in `lanes`).
 #[derive(Clone, Copy, Debug)]
 struct PairStep {
-    /// The later link's group and lane.
-    link: (u32, u32),
+    /// The later link (group `link / LANES`, lane `link % LANES`).
+    link: u32,
     /// The group of the earlier links.
     group: u32,
     /// Bit `l`: lane `l` of `group` is tested.
@@ -254,19 +257,17 @@ struct PairStep {
 }
 
 impl PairStep {
-    /// The index of the later link.
-    fn link_index(&self) -> usize {
-        self.link.0 as usize * LANES + self.link.1 as usize
-    }
-
     /// Whether the link touches one of the lanes' links: bounding boxes
     /// grown by the contact distance on every lane at once, then the exact
     /// segment distance where they overlap.
     #[inline(always)]
     fn touched(&self, groups: &[LinkSegments]) -> bool {
-        let (g, l) = (self.link.0 as usize, self.link.1 as usize);
-        let (one, other) = (&groups[g], &groups[self.group as usize]);
-        let lane = |v: &f64x4| f64x4::splat(v.as_array_ref()[l]);
+        let (one, l) = (
+            &groups[self.link as usize / LANES],
+            self.link as usize % LANES,
+        );
+        let other = &groups[self.group as usize];
+        let lane = |v: &f64x4| broadcast(v, l);
         let e = self.contact;
         let overlap = other.x0.cmp_le(lane(&one.x1) + e)
             & other.x1.cmp_ge(lane(&one.x0) - e)
@@ -307,6 +308,7 @@ impl Step {
 
 /// Random states the builder draws to order the check's steps.
 const ORDER_SAMPLES: usize = 2048;
+
 /// Builds a [`PlanarArmChecker`] from links, obstacles and options.
 ///
 /// ```
@@ -450,7 +452,7 @@ impl PlanarArmCheckerBuilder {
         {
             for group in 0..groups {
                 let mut step = PairStep {
-                    link: ((i / LANES) as u32, (i % LANES) as u32),
+                    link: i as u32,
                     group: group as u32,
                     lanes: 0,
                     contact: f64x4::ZERO,

@@ -14,7 +14,7 @@
 
 use wide::{f64x4, CmpGe, CmpLe};
 
-use super::{LinkData, PlanarArmChecker, Step, LANES};
+use super::{broadcast, LinkData, PlanarArmChecker, Step, LANES};
 use crate::geometry::{capsule_touches_rect_lanes, capsules_touch_lanes, sin_cos_x4};
 
 /// All four lanes.
@@ -136,9 +136,9 @@ impl PlanarArmChecker {
         for step in &self.order {
             match step {
                 Step::Obstacles(block) => {
-                    let i = block.link_index();
+                    let i = block.link as usize;
                     for l in 0..block.len as usize {
-                        let lane = |v: &f64x4| f64x4::splat(v.as_array_ref()[l]);
+                        let lane = |v: &f64x4| broadcast(v, l);
                         let near = x[i].fast_min(x[i + 1]).cmp_le(lane(&block.hi_x))
                             & x[i].fast_max(x[i + 1]).cmp_ge(lane(&block.lo_x))
                             & y[i].fast_min(y[i + 1]).cmp_le(lane(&block.hi_y))
@@ -163,7 +163,7 @@ impl PlanarArmChecker {
                     }
                 }
                 Step::Pairs(pairs) => {
-                    let i = pairs.link_index();
+                    let i = pairs.link as usize;
                     let (ax0, ax1) = (x[i].fast_min(x[i + 1]), x[i].fast_max(x[i + 1]));
                     let (ay0, ay1) = (y[i].fast_min(y[i + 1]), y[i].fast_max(y[i + 1]));
                     let mut lanes = pairs.lanes;
