@@ -29,6 +29,25 @@
 //! runs the same arithmetic with one *state* per lane, so both answer the
 //! same on every state.
 
+/// `$body` with the constant `$k` set to the arm's link count `$n` when it
+/// is one of the sizes the check unrolls (1 to 12 links), so that every loop
+/// and scratch array in it has a size known at compile time; `$long`
+/// otherwise.
+macro_rules! unrolled_by_links {
+    ($n:expr, $k:ident => $body:expr, _ => $long:expr) => {
+        unrolled_by_links!(@sizes $n, $k, $body, $long, 1 2 3 4 5 6 7 8 9 10 11 12)
+    };
+    (@sizes $n:expr, $k:ident, $body:expr, $long:expr, $($size:literal)*) => {
+        match $n {
+            $($size => {
+                const $k: usize = $size;
+                $body
+            })*
+            _ => $long,
+        }
+    };
+}
+
 mod batch;
 
 use std::cell::RefCell;
@@ -727,20 +746,6 @@ impl PlanarArmChecker {
     }
 }
 
-/// Runs `collision_free` on an arm of exactly `$k` links with stack scratch
-/// of exactly the needed size, so that every loop has a constant trip count.
-macro_rules! dispatch_by_links {
-    ($self:ident, $q:ident, $n:ident, $($k:literal)*) => {
-        match $n {
-            $($k => {
-                let mut groups = [LinkSegments::ZERO; groups_of($k)];
-                $self.collision_free(&$q[..$k], &mut groups)
-            })*
-            _ => $self.collision_free_long($q),
-        }
-    };
-}
-
 impl PlanarArmChecker {
     #[inline(never)]
     fn collision_free_long(&self, q: &[f64]) -> bool {
@@ -787,7 +792,9 @@ impl PlanarArmChecker {
     /// The collision test of one state already inside the limits.
     #[inline(always)]
     fn collision_free_one(&self, q: &[f64]) -> bool {
-        let n = self.links.len();
-        dispatch_by_links!(self, q, n, 1 2 3 4 5 6 7 8 9 10 11 12)
+        unrolled_by_links!(self.links.len(), K => {
+            let mut groups = [LinkSegments::ZERO; groups_of(K)];
+            self.collision_free(&q[..K], &mut groups)
+        }, _ => self.collision_free_long(q))
     }
 }

@@ -20,29 +20,6 @@ use crate::geometry::{capsule_touches_rect_lanes, capsules_touch_lanes, sin_cos_
 /// All four lanes.
 const ALL_LANES: i32 = (1 << LANES) - 1;
 
-/// Runs `lanes_free` on an arm of exactly `$k` links with stack scratch of
-/// the needed size; longer arms check state by state.
-macro_rules! dispatch_batch_by_links {
-    ($self:ident, $qs:ident, $alive:ident, $stop:ident, $n:ident, $($k:literal)*) => {
-        match $n {
-            $($k => {
-                let mut x = [f64x4::ZERO; $k + 1];
-                let mut y = [f64x4::ZERO; $k + 1];
-                $self.lanes_free($qs, $alive, $stop, &$self.links[..$k], &mut x, &mut y)
-            })*
-            _ => {
-                let mut free = 0;
-                for (l, q) in $qs.iter().enumerate() {
-                    if $alive & (1 << l) != 0 && $self.collision_free_one(q) {
-                        free |= 1 << l;
-                    }
-                }
-                free
-            }
-        }
-    };
-}
-
 impl PlanarArmChecker {
     /// The validity of each of `states` (`n` values each) written to
     /// `valid`, [`LANES`] states at a time (a last partial group repeats its
@@ -73,8 +50,20 @@ impl PlanarArmChecker {
                 return false;
             }
             let stop = stop_at_invalid;
-            let free =
-                dispatch_batch_by_links!(self, qs, alive, stop, n, 1 2 3 4 5 6 7 8 9 10 11 12);
+            let free = unrolled_by_links!(n, K => {
+                let mut x = [f64x4::ZERO; K + 1];
+                let mut y = [f64x4::ZERO; K + 1];
+                self.lanes_free(qs, alive, stop, &self.links[..K], &mut x, &mut y)
+            }, _ => {
+                // Longer arms: state by state.
+                let mut free = 0;
+                for (l, q) in qs.iter().enumerate() {
+                    if alive & (1 << l) != 0 && self.collision_free_one(q) {
+                        free |= 1 << l;
+                    }
+                }
+                free
+            });
             for (l, v) in out.iter_mut().enumerate().take(k) {
                 *v = free & (1 << l) != 0;
             }
