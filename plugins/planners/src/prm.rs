@@ -402,7 +402,6 @@ impl Prm {
         }
     }
 
-    /// Draws one uniform sample and adds it as a milestone when valid.
     /// Lazy PRM's pre-filter of a new edge `v -> u`: passes when the edge
     /// is valid at `coarse_factor` times the resolution (always when the
     /// factor is at most 1); the full check waits for a candidate path.
@@ -416,6 +415,7 @@ impl Prm {
             )
     }
 
+    /// Draws one uniform sample and adds it as a milestone when valid.
     fn try_add_milestone(&mut self, validator: &dyn MotionValidator, rng: &mut SeededRng) -> bool {
         let checker = validator.state_checker();
         let bounds = checker.joint_limits().bounds();
