@@ -287,7 +287,10 @@ pub fn capsules_touch_lanes(
 /// [`capsule_touches_rect`] of four segments against four rectangles, lane
 /// by lane: lane `l` tests the segment `a_l b_l` (in rectangle `l`'s frame)
 /// of radius `r_l` against `[-h_l, h_l]`. Bit `l` of the result is lane
-/// `l`'s answer, branch-free.
+/// `l`'s answer, branch-free and division-free: the segment meets the
+/// rectangle rounded by `r` when it meets the rectangle grown by `r` along
+/// x or the one grown along y (separating axes), or passes within `r` of a
+/// corner.
 #[inline(always)]
 pub fn capsule_touches_rect_lanes(
     a: (f64x4, f64x4),
@@ -310,26 +313,15 @@ pub fn capsule_touches_rect_lanes(
                 .abs()
                 .cmp_le(nx.abs() * hx + ny.abs() * hy)
     };
-    let boxed = x0.cmp_le(gx) & x1.cmp_ge(-gx) & y0.cmp_le(gy) & y1.cmp_ge(-gy);
     let r2 = r * r;
-    let (abx, aby) = (bx - ax, by - ay);
-    let len2 = abx * abx + aby * aby;
-    let corner = |cx: f64x4, cy: f64x4| {
-        let (apx, apy) = (cx - ax, cy - ay);
-        let t = ((apx * abx + apy * aby) / len2)
-            .fast_max(f64x4::ZERO)
-            .fast_min(f64x4::ONE);
-        let t = len2.cmp_gt(f64x4::ZERO).blend(t, f64x4::ZERO);
-        let (dx, dy) = (apx - t * abx, apy - t * aby);
-        (dx * dx + dy * dy).cmp_le(r2)
-    };
+    let corner = |cx: f64x4, cy: f64x4| point_near_segment_x4((cx, cy), a, b, r2).0;
     let touch = meets(gx, hy)
         | meets(hx, gy)
         | corner(hx, hy)
         | corner(-hx, hy)
         | corner(hx, -hy)
         | corner(-hx, -hy);
-    (boxed & touch).move_mask()
+    touch.move_mask()
 }
 
 #[cfg(test)]
