@@ -4,7 +4,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use wide::{f64x4, CmpEq, CmpGe, CmpGt, CmpLe, CmpLt, CmpNe};
+use wide::{f64x4, i64x4, CmpEq, CmpGe, CmpGt, CmpLe, CmpLt};
 
 // The constants are fdlibm's, digit for digit.
 #[allow(clippy::excessive_precision)]
@@ -48,9 +48,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// [`sin_cos`] of four angles at once in one vector register (AVX where the
 /// build targets it), branch-free. Quadrant `k mod 4` maps `(sin r, cos r)`
 /// of the reduced angle to `(sin r, cos r)`, `(cos r, -sin r)`, `(-sin r,
-/// -cos r)`, `(-cos r, sin r)`, chosen by float arithmetic alone: with `k`
-/// integer-valued, `frac(k / 2)` is 0 or 1/2 and `frac(k / 4)` is `(k mod
-/// 4) / 4`, exactly.
+/// -cos r)`, `(-cos r, sin r)`, read from the low bits of the rounding
+/// step (`x · 2/π + 1.5·2^52`) and applied by blends.
 ///
 /// ```
 /// use waymaker_robot::geometry::{sin_cos, sin_cos_x4};
@@ -64,7 +63,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 pub fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
     use kernel::*;
     let splat = f64x4::splat;
-    let k = (x * splat(FRAC_2_PI) + splat(ROUND)) - splat(ROUND);
+    // `shifted` is 1.5·2^52 + k: its mantissa holds 2^51 + k, so its low
+    // two bits are k mod 4 (for |k| < 2^51, here |x| < 2^20).
+    let shifted = x * splat(FRAC_2_PI) + splat(ROUND);
+    let k = shifted - splat(ROUND);
     let r = (x - k * splat(PIO2_1)) - k * splat(PIO2_1T);
     let z = r * r;
     let z2 = z * z;
@@ -76,12 +78,11 @@ pub fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
     };
     let sin_r = r + r * z * poly(&S);
     let cos_r = (splat(1.0) - splat(0.5) * z) + z2 * poly(&C);
-    let half = k * splat(0.5);
-    let odd = (half - half.floor()).cmp_ne(f64x4::ZERO);
-    let quarter = k * splat(0.25);
-    let m = quarter - quarter.floor();
-    let negative_sin = m.cmp_ge(splat(0.5));
-    let negative_cos = m.cmp_eq(splat(0.25)) | m.cmp_eq(splat(0.5));
+    let quadrant = bytemuck::cast::<f64x4, i64x4>(shifted) & i64x4::splat(3);
+    let is = |q: i64| bytemuck::cast::<i64x4, f64x4>(quadrant.cmp_eq(i64x4::splat(q)));
+    let odd = is(1) | is(3);
+    let negative_sin = is(2) | is(3);
+    let negative_cos = is(1) | is(2);
     let s = odd.blend(cos_r, sin_r);
     let c = odd.blend(sin_r, cos_r);
     (negative_sin.blend(-s, s), negative_cos.blend(-c, c))
