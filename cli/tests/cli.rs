@@ -364,6 +364,17 @@ fn explore_and_render_draw_runs() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(dir.path().join("ex.png").exists() && dir.path().join("ex.svg").exists());
+    // One coverage line per run; the same run twice covers the same cells.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    let cells = lines[0]["cells_visited"].as_u64().unwrap();
+    assert!(cells > 0 && lines[1]["cells_visited"].as_u64() == Some(cells));
+    let out = waymaker(&["explore", "p", "--cell", "0"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
     // The point robot has no renderer: a clear error, exit code 2.
     let out = waymaker(&["render", "p"], dir.path());
     assert_eq!(out.status.code(), Some(2));

@@ -7,7 +7,9 @@ use anyhow::{Context, Result};
 use crate::plots::{save_both, Exploration};
 
 /// Plot the end-effector positions each run visited in its first N env
-/// steps, runs side by side (`end_effector.csv` of each run directory).
+/// steps, runs side by side (`end_effector.csv` of each run directory), and
+/// print how much of the plane each covered: one JSON line per run with
+/// the number of `--cell`-sized squares its end effector entered.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Run directories.
@@ -19,10 +21,16 @@ pub struct Args {
     /// Output stem (PNG and SVG are written).
     #[arg(long, default_value = "exploration")]
     pub out: PathBuf,
+    /// Side of the grid squares that measure coverage, in metres.
+    #[arg(long, default_value_t = 0.02)]
+    pub cell: f64,
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
+    if !(args.cell.is_finite() && args.cell > 0.0) {
+        return super::usage("--cell must be a positive length in metres");
+    }
     let mut panels = Vec::new();
     for dir in &args.run_dirs {
         let path = dir.join("end_effector.csv");
@@ -59,6 +67,25 @@ pub fn run(args: Args) -> Result<()> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| dir.display().to_string());
         panels.push((label, pts));
+    }
+    for (label, pts) in &panels {
+        let cells: std::collections::HashSet<(i64, i64)> = pts
+            .iter()
+            .map(|&(x, y)| {
+                (
+                    (x / args.cell).floor() as i64,
+                    (y / args.cell).floor() as i64,
+                )
+            })
+            .collect();
+        let line = serde_json::json!({
+            "run": label,
+            "env_steps": args.steps,
+            "points": pts.len(),
+            "cell_m": args.cell,
+            "cells_visited": cells.len(),
+        });
+        println!("{line}");
     }
     let files = save_both(
         &args.out,
