@@ -79,13 +79,6 @@ pub struct PlanarLink {
     pub limits: (f64, f64),
 }
 
-#[derive(Clone, Copy, Debug)]
-struct LinkData {
-    length: f64,
-    /// `radius + margin`: the capsule–rectangle contact distance.
-    reach: f64,
-}
-
 /// The segments of [`LANES`] consecutive links, one per lane: link `l`
 /// runs from `(ax, ay)` to `(bx, by)`. Lanes past the last link hold
 /// finite values that every step masks out.
@@ -95,11 +88,8 @@ struct LinkSegments {
     ay: f64x4,
     bx: f64x4,
     by: f64x4,
-    /// Each link's bounding box: `x0 = min(ax, bx)`, `x1 = max(ax, bx)`, …
-    x0: f64x4,
-    x1: f64x4,
-    y0: f64x4,
-    y1: f64x4,
+    /// Each link's bounding box.
+    bounds: Boxes,
 }
 
 impl LinkSegments {
@@ -108,11 +98,111 @@ impl LinkSegments {
         ay: f64x4::ZERO,
         bx: f64x4::ZERO,
         by: f64x4::ZERO,
-        x0: f64x4::ZERO,
-        x1: f64x4::ZERO,
-        y0: f64x4::ZERO,
-        y1: f64x4::ZERO,
+        bounds: Boxes {
+            x0: f64x4::ZERO,
+            x1: f64x4::ZERO,
+            y0: f64x4::ZERO,
+            y1: f64x4::ZERO,
+        },
     };
+
+    /// Lane `l`'s link end points in every lane.
+    #[inline(always)]
+    fn lane(&self, l: usize) -> ((f64x4, f64x4), (f64x4, f64x4)) {
+        let b = |v: &f64x4| broadcast(v, l);
+        ((b(&self.ax), b(&self.ay)), (b(&self.bx), b(&self.by)))
+    }
+}
+
+/// Four closed axis-aligned boxes `[x0, x1] × [y0, y1]`, one per lane: the
+/// bounding-box tests of the single and the batched check.
+#[derive(Clone, Copy, Debug)]
+struct Boxes {
+    x0: f64x4,
+    x1: f64x4,
+    y0: f64x4,
+    y1: f64x4,
+}
+
+impl Boxes {
+    /// The bounding boxes of the segments `a b`, lane by lane.
+    #[inline(always)]
+    fn of_segments(a: (f64x4, f64x4), b: (f64x4, f64x4)) -> Self {
+        Self {
+            x0: a.0.fast_min(b.0),
+            x1: a.0.fast_max(b.0),
+            y0: a.1.fast_min(b.1),
+            y1: a.1.fast_max(b.1),
+        }
+    }
+
+    /// Lane `l`'s box in every lane.
+    #[inline(always)]
+    fn lane(&self, l: usize) -> Self {
+        let b = |v: &f64x4| broadcast(v, l);
+        Self {
+            x0: b(&self.x0),
+            x1: b(&self.x1),
+            y0: b(&self.y0),
+            y1: b(&self.y1),
+        }
+    }
+
+    /// The boxes grown by `e` (per lane) on every side.
+    #[inline(always)]
+    fn grown(&self, e: f64x4) -> Self {
+        Self {
+            x0: self.x0 - e,
+            x1: self.x1 + e,
+            y0: self.y0 - e,
+            y1: self.y1 + e,
+        }
+    }
+
+    /// Bit `l`: the lane-`l` boxes overlap or touch.
+    #[inline(always)]
+    fn overlap(&self, other: &Self) -> i32 {
+        (self.x0.cmp_le(other.x1)
+            & self.x1.cmp_ge(other.x0)
+            & self.y0.cmp_le(other.y1)
+            & self.y1.cmp_ge(other.y0))
+        .move_mask()
+    }
+}
+
+/// Four rectangles, one per lane: centre, rotation and half extents.
+#[derive(Clone, Copy, Debug)]
+struct RectFrames {
+    center: (f64x4, f64x4),
+    cos: f64x4,
+    sin: f64x4,
+    half: (f64x4, f64x4),
+}
+
+impl RectFrames {
+    /// Lane `l`'s rectangle in every lane.
+    #[inline(always)]
+    fn lane(&self, l: usize) -> Self {
+        let b = |v: &f64x4| broadcast(v, l);
+        Self {
+            center: (b(&self.center.0), b(&self.center.1)),
+            cos: b(&self.cos),
+            sin: b(&self.sin),
+            half: (b(&self.half.0), b(&self.half.1)),
+        }
+    }
+
+    /// Bit `l`: the capsule of segment `a_l b_l` and radius `reach_l`
+    /// touches rectangle `l` (the exact test, in the rectangle's frame).
+    #[inline(always)]
+    fn touched_by(&self, a: (f64x4, f64x4), b: (f64x4, f64x4), reach: f64x4) -> i32 {
+        let (c, s) = (self.cos, self.sin);
+        let local = |p: (f64x4, f64x4)| {
+            let (dx, dy) = (p.0 - self.center.0, p.1 - self.center.1);
+            (c * dx + s * dy, c * dy - s * dx)
+        };
+        capsule_touches_rect_lanes(local(a), local(b), self.half, reach)
+    }
 }
 
 /// Per lane, `p + (v_l + v_{l-1} + v_{l-2} + v_{l-3})` summed as
@@ -179,16 +269,8 @@ struct ObstacleBlock {
     len: u32,
     reach: f64,
     /// Each rectangle's [`WorldBounds`] for this link.
-    lo_x: f64x4,
-    hi_x: f64x4,
-    lo_y: f64x4,
-    hi_y: f64x4,
-    center_x: f64x4,
-    center_y: f64x4,
-    cos: f64x4,
-    sin: f64x4,
-    half_x: f64x4,
-    half_y: f64x4,
+    world: Boxes,
+    rects: RectFrames,
 }
 
 impl ObstacleBlock {
@@ -197,16 +279,18 @@ impl ObstacleBlock {
             link: link as u32,
             len: 0,
             reach,
-            lo_x: f64x4::splat(f64::INFINITY),
-            hi_x: f64x4::splat(f64::NEG_INFINITY),
-            lo_y: f64x4::splat(f64::INFINITY),
-            hi_y: f64x4::splat(f64::NEG_INFINITY),
-            center_x: f64x4::ZERO,
-            center_y: f64x4::ZERO,
-            cos: f64x4::ONE,
-            sin: f64x4::ZERO,
-            half_x: f64x4::ZERO,
-            half_y: f64x4::ZERO,
+            world: Boxes {
+                x0: f64x4::splat(f64::INFINITY),
+                x1: f64x4::splat(f64::NEG_INFINITY),
+                y0: f64x4::splat(f64::INFINITY),
+                y1: f64x4::splat(f64::NEG_INFINITY),
+            },
+            rects: RectFrames {
+                center: (f64x4::ZERO, f64x4::ZERO),
+                cos: f64x4::ONE,
+                sin: f64x4::ZERO,
+                half: (f64x4::ZERO, f64x4::ZERO),
+            },
         }
     }
 
@@ -215,16 +299,18 @@ impl ObstacleBlock {
         let [hx, hy] = ob.half_extents;
         let [cx, cy] = ob.center;
         let bounds = WorldBounds::of(ob, self.reach);
-        self.lo_x.as_array_mut()[lane] = bounds.lo[0];
-        self.hi_x.as_array_mut()[lane] = bounds.hi[0];
-        self.lo_y.as_array_mut()[lane] = bounds.lo[1];
-        self.hi_y.as_array_mut()[lane] = bounds.hi[1];
-        self.center_x.as_array_mut()[lane] = cx;
-        self.center_y.as_array_mut()[lane] = cy;
-        self.cos.as_array_mut()[lane] = cos;
-        self.sin.as_array_mut()[lane] = sin;
-        self.half_x.as_array_mut()[lane] = hx;
-        self.half_y.as_array_mut()[lane] = hy;
+        let set = |v: &mut f64x4, x: f64| v.as_array_mut()[lane] = x;
+        set(&mut self.world.x0, bounds.lo[0]);
+        set(&mut self.world.x1, bounds.hi[0]);
+        set(&mut self.world.y0, bounds.lo[1]);
+        set(&mut self.world.y1, bounds.hi[1]);
+        let rects = &mut self.rects;
+        set(&mut rects.center.0, cx);
+        set(&mut rects.center.1, cy);
+        set(&mut rects.cos, cos);
+        set(&mut rects.sin, sin);
+        set(&mut rects.half.0, hx);
+        set(&mut rects.half.1, hy);
         self.len = self.len.max(lane as u32 + 1);
     }
 
@@ -238,24 +324,12 @@ impl ObstacleBlock {
             &groups[self.link as usize / LANES],
             self.link as usize % LANES,
         );
-        let lane = |v: &f64x4| broadcast(v, l);
-        let hit = lane(&one.x0).cmp_le(self.hi_x)
-            & lane(&one.x1).cmp_ge(self.lo_x)
-            & lane(&one.y0).cmp_le(self.hi_y)
-            & lane(&one.y1).cmp_ge(self.lo_y);
-        let hit = hit.move_mask();
+        let hit = one.bounds.lane(l).overlap(&self.world);
         if hit == 0 {
             return false;
         }
-        let (c, s) = (self.cos, self.sin);
-        let local = |px: f64x4, py: f64x4| {
-            let (dx, dy) = (px - self.center_x, py - self.center_y);
-            (c * dx + s * dy, c * dy - s * dx)
-        };
-        let a = local(lane(&one.ax), lane(&one.ay));
-        let b = local(lane(&one.bx), lane(&one.by));
-        let half = (self.half_x, self.half_y);
-        hit & capsule_touches_rect_lanes(a, b, half, f64x4::splat(self.reach)) != 0
+        let (a, b) = one.lane(l);
+        hit & self.rects.touched_by(a, b, f64x4::splat(self.reach)) != 0
     }
 }
 
@@ -286,20 +360,12 @@ impl PairStep {
             self.link as usize % LANES,
         );
         let other = &groups[self.group as usize];
-        let lane = |v: &f64x4| broadcast(v, l);
-        let e = self.contact;
-        let overlap = other.x0.cmp_le(lane(&one.x1) + e)
-            & other.x1.cmp_ge(lane(&one.x0) - e)
-            & other.y0.cmp_le(lane(&one.y1) + e)
-            & other.y1.cmp_ge(lane(&one.y0) - e);
-        let overlap = overlap.move_mask() & self.lanes;
+        let grown = one.bounds.lane(l).grown(self.contact);
+        let overlap = other.bounds.overlap(&grown) & self.lanes;
         if overlap == 0 {
             return false;
         }
-        let (a, b) = (
-            (lane(&one.ax), lane(&one.ay)),
-            (lane(&one.bx), lane(&one.by)),
-        );
+        let (a, b) = one.lane(l);
         let (c, d) = ((other.ax, other.ay), (other.bx, other.by));
         overlap & capsules_touch_lanes(c, d, a, b, self.contact2) != 0
     }
@@ -447,18 +513,11 @@ impl PlanarArmCheckerBuilder {
         let reaches =
             |link: usize, ob: usize| base_dist2[ob] <= reach_limits[link] * reach_limits[link];
 
-        let links: Vec<LinkData> = self
-            .links
-            .iter()
-            .map(|l| LinkData {
-                length: l.length,
-                reach: l.radius + self.margin,
-            })
-            .collect();
-        let groups = n.div_ceil(LANES);
+        let lengths: Vec<f64> = self.links.iter().map(|l| l.length).collect();
+        let groups = groups_of(n);
         let mut group_lengths = vec![f64x4::ZERO; groups];
-        for (i, link) in links.iter().enumerate() {
-            group_lengths[i / LANES].as_array_mut()[i % LANES] = link.length;
+        for (i, &length) in lengths.iter().enumerate() {
+            group_lengths[i / LANES].as_array_mut()[i % LANES] = length;
         }
         // One step per link and group of earlier links it must not touch:
         // the non-adjacent ones (`j + 2 <= i`) that are not allowed.
@@ -490,14 +549,15 @@ impl PlanarArmCheckerBuilder {
             }
         }
         let mut obstacle_blocks = Vec::new();
-        for (i, link) in links.iter().enumerate() {
+        for (i, link) in self.links.iter().enumerate() {
+            let reach = link.radius + self.margin;
             let mut lane = LANES;
             for (k, ob) in self.obstacles.iter().enumerate() {
                 if !reaches(i, k) {
                     continue;
                 }
                 if lane == LANES {
-                    obstacle_blocks.push(ObstacleBlock::empty(i, link.reach));
+                    obstacle_blocks.push(ObstacleBlock::empty(i, reach));
                     lane = 0;
                 }
                 obstacle_blocks.last_mut().expect("pushed").set(lane, ob);
@@ -512,7 +572,7 @@ impl PlanarArmCheckerBuilder {
         let mut checker = PlanarArmChecker {
             base: self.base,
             limits,
-            links,
+            lengths,
             group_lengths,
             margin: self.margin,
             order,
@@ -528,8 +588,9 @@ impl PlanarArmCheckerBuilder {
 pub struct PlanarArmChecker {
     base: [f64; 2],
     limits: JointLimits,
-    links: Vec<LinkData>,
-    /// The link lengths, [`LANES`] per group (0 past the last link).
+    /// The link lengths, one by one (the batched check).
+    lengths: Vec<f64>,
+    /// The same, [`LANES`] per group (0 past the last link).
     group_lengths: Vec<f64x4>,
     margin: f64,
     /// The steps of the check, the ones that reject most often first.
@@ -544,6 +605,7 @@ thread_local! {
 const fn groups_of(n: usize) -> usize {
     n.div_ceil(LANES)
 }
+
 impl PlanarArmChecker {
     /// A builder for an arm with joint 0 at `base`.
     pub fn builder(base: [f64; 2], links: Vec<PlanarLink>) -> PlanarArmCheckerBuilder {
@@ -589,7 +651,7 @@ impl PlanarArmChecker {
 
     /// Number of links.
     pub fn num_links(&self) -> usize {
-        self.links.len()
+        self.lengths.len()
     }
 
     /// The safety margin in use.
@@ -600,7 +662,7 @@ impl PlanarArmChecker {
     /// Joint positions `p_0 … p_n` (`p_n` is the tip) written into `out`
     /// (length `n + 1`); the same kinematics the check uses.
     pub fn joint_positions_into(&self, q: &[f64], out: &mut [[f64; 2]]) {
-        let n = self.links.len();
+        let n = self.lengths.len();
         assert_eq!(q.len(), n, "state has the wrong dimension");
         assert_eq!(out.len(), n + 1, "output needs n + 1 points");
         self.with_scratch(|groups| {
@@ -620,7 +682,7 @@ impl PlanarArmChecker {
     /// [`MAX_STACK_LINKS`] links (a small buffer for short arms), a reused
     /// thread-local buffer beyond.
     fn with_scratch<R>(&self, f: impl FnOnce(&mut [LinkSegments]) -> R) -> R {
-        let groups = groups_of(self.links.len());
+        let groups = groups_of(self.lengths.len());
         if groups <= 2 {
             let mut scratch = [LinkSegments::ZERO; 2];
             return f(&mut scratch[..groups]);
@@ -660,10 +722,7 @@ impl PlanarArmChecker {
                 ay,
                 bx,
                 by,
-                x0: ax.fast_min(bx),
-                x1: ax.fast_max(bx),
-                y0: ay.fast_min(by),
-                y1: ay.fast_max(by),
+                bounds: Boxes::of_segments((ax, ay), (bx, by)),
             };
             p = [bx.as_array_ref()[LANES - 1], by.as_array_ref()[LANES - 1]];
         }
@@ -671,7 +730,7 @@ impl PlanarArmChecker {
 
     /// Joint positions `p_0 … p_n`, allocating.
     pub fn joint_positions(&self, q: &[f64]) -> Vec<[f64; 2]> {
-        let mut out = vec![[0.0; 2]; self.links.len() + 1];
+        let mut out = vec![[0.0; 2]; self.lengths.len() + 1];
         self.joint_positions_into(q, &mut out);
         out
     }
@@ -700,7 +759,7 @@ impl PlanarArmChecker {
     /// depends on the order, only how soon a colliding one is rejected.
     fn order_steps_by_rejections(&mut self) {
         use rand::{Rng, SeedableRng};
-        let n = self.links.len();
+        let n = self.lengths.len();
         let steps = self.order.len();
         let samples = ORDER_SAMPLES.min(4_000_000 / steps.max(1)).max(64);
         let mut rng = waymaker::SeededRng::seed_from_u64(0x5eed_0bde);
@@ -772,14 +831,14 @@ impl StateValidityChecker for PlanarArmChecker {
     fn all_valid(&self, states: &[f64]) -> bool {
         let mut valid = [false; 64];
         states
-            .chunks(64 * self.links.len())
+            .chunks(64 * self.lengths.len())
             .all(|part| self.validity_batched(part, &mut valid, true))
     }
 
     /// Checks several states at once as [`Self::all_valid`] does, and
     /// reports each one.
     fn validity_of_each(&self, states: &[f64], valid: &mut [bool]) {
-        let n = self.links.len();
+        let n = self.lengths.len();
         if states.len() % n != 0 || valid.len() != states.len() / n {
             valid.fill(false);
             return;
@@ -792,7 +851,7 @@ impl PlanarArmChecker {
     /// The collision test of one state already inside the limits.
     #[inline(always)]
     fn collision_free_one(&self, q: &[f64]) -> bool {
-        unrolled_by_links!(self.links.len(), K => {
+        unrolled_by_links!(self.lengths.len(), K => {
             let mut groups = [LinkSegments::ZERO; groups_of(K)];
             self.collision_free(&q[..K], &mut groups)
         }, _ => self.collision_free_long(q))

@@ -3,19 +3,21 @@
 //! A planner checks a segment by checking many states along it, and a valid
 //! segment needs every one of them; so [`StateValidityChecker::all_valid`]
 //! runs [`LANES`] states through each step together: the forward kinematics
-//! of four states in the lanes of one register, then every link against
-//! every obstacle and every pair of links with the box tests across the
-//! lanes, and the exact tests only on the (state, pair) lanes the box tests
-//! cannot separate. The arithmetic of each lane is that of
-//! [`PlanarArmChecker::is_valid`], operation for operation, so both give
-//! the same answer on every state.
+//! of four states in the lanes of one register, then the single check's
+//! steps in its order, each (link, obstacle) and (link, link) pair of a
+//! step with the bounding-box test across the lanes and the exact test only
+//! on the lanes that test cannot separate. Both checks build their tests
+//! from the same pieces (`Boxes`, `RectFrames`, the geometry's lane tests)
+//! and sum the chain in the same order, so each lane computes what
+//! [`PlanarArmChecker::is_valid`] computes, and both give the same answer
+//! on every state.
 //!
 //! [`StateValidityChecker::all_valid`]: waymaker::StateValidityChecker::all_valid
 
-use wide::{f64x4, CmpGe, CmpLe};
+use wide::f64x4;
 
-use super::{broadcast, LinkData, PlanarArmChecker, Step, LANES};
-use crate::geometry::{capsule_touches_rect_lanes, capsules_touch_lanes, sin_cos_x4};
+use super::{broadcast, Boxes, PlanarArmChecker, Step, LANES};
+use crate::geometry::{capsules_touch_lanes, sin_cos_x4};
 
 /// All four lanes.
 const ALL_LANES: i32 = (1 << LANES) - 1;
@@ -32,7 +34,7 @@ impl PlanarArmChecker {
         valid: &mut [bool],
         stop_at_invalid: bool,
     ) -> bool {
-        let n = self.links.len();
+        let n = self.lengths.len();
         if states.len() % n != 0 || valid.len() < states.len() / n {
             return false;
         }
@@ -53,7 +55,7 @@ impl PlanarArmChecker {
             let free = unrolled_by_links!(n, K => {
                 let mut x = [f64x4::ZERO; K + 1];
                 let mut y = [f64x4::ZERO; K + 1];
-                self.lanes_free(qs, alive, stop, &self.links[..K], &mut x, &mut y)
+                self.lanes_free(qs, alive, stop, &self.lengths[..K], &mut x, &mut y)
             }, _ => {
                 // Longer arms: state by state.
                 let mut free = 0;
@@ -78,7 +80,7 @@ impl PlanarArmChecker {
     }
 
     /// The lanes (bit mask) of the four states whose arm is free, among
-    /// those in `alive` (states inside the limits), for the arm's `links`;
+    /// those in `alive` (states inside the limits), for the arm's link `lengths`;
     /// `x` and `y` hold `n + 1` joint positions of scratch. With `stop`,
     /// returns as soon as one alive lane collides.
     #[inline(always)]
@@ -87,7 +89,7 @@ impl PlanarArmChecker {
         qs: [&[f64]; LANES],
         mut alive: i32,
         stop: bool,
-        links: &[LinkData],
+        lengths: &[f64],
         x: &mut [f64x4],
         y: &mut [f64x4],
     ) -> i32 {
@@ -98,14 +100,14 @@ impl PlanarArmChecker {
         let mut theta = f64x4::ZERO;
         (x[0], y[0]) = (f64x4::splat(self.base[0]), f64x4::splat(self.base[1]));
         let zero = (f64x4::ZERO, f64x4::ZERO);
-        for (g, group) in links.chunks(LANES).enumerate() {
+        for (g, group) in lengths.chunks(LANES).enumerate() {
             let first = g * LANES;
             let mut d = [zero; LANES];
-            for (l, link) in group.iter().enumerate() {
+            for (l, &length) in group.iter().enumerate() {
                 let i = first + l;
                 theta += f64x4::from([qs[0][i], qs[1][i], qs[2][i], qs[3][i]]);
                 let (s, c) = sin_cos_x4(theta);
-                let length = f64x4::splat(link.length);
+                let length = f64x4::splat(length);
                 d[l] = (length * c, length * s);
             }
             let pair = |l: usize| {
@@ -126,26 +128,15 @@ impl PlanarArmChecker {
             match step {
                 Step::Obstacles(block) => {
                     let i = block.link as usize;
+                    let (a, b) = ((x[i], y[i]), (x[i + 1], y[i + 1]));
+                    let link = Boxes::of_segments(a, b);
                     for l in 0..block.len as usize {
-                        let lane = |v: &f64x4| broadcast(v, l);
-                        let near = x[i].fast_min(x[i + 1]).cmp_le(lane(&block.hi_x))
-                            & x[i].fast_max(x[i + 1]).cmp_ge(lane(&block.lo_x))
-                            & y[i].fast_min(y[i + 1]).cmp_le(lane(&block.hi_y))
-                            & y[i].fast_max(y[i + 1]).cmp_ge(lane(&block.lo_y));
-                        let near = near.move_mask() & alive;
+                        let near = link.overlap(&block.world.lane(l)) & alive;
                         if near == 0 {
                             continue;
                         }
-                        let (cx, cy) = (lane(&block.center_x), lane(&block.center_y));
-                        let (cos, sin) = (lane(&block.cos), lane(&block.sin));
-                        let local = |px: f64x4, py: f64x4| {
-                            let (dx, dy) = (px - cx, py - cy);
-                            (cos * dx + sin * dy, cos * dy - sin * dx)
-                        };
-                        let (a, b) = (local(x[i], y[i]), local(x[i + 1], y[i + 1]));
-                        let half = (lane(&block.half_x), lane(&block.half_y));
                         let reach = f64x4::splat(block.reach);
-                        alive &= !(near & capsule_touches_rect_lanes(a, b, half, reach));
+                        alive &= !(near & block.rects.lane(l).touched_by(a, b, reach));
                         if done(alive) {
                             return alive;
                         }
@@ -153,19 +144,15 @@ impl PlanarArmChecker {
                 }
                 Step::Pairs(pairs) => {
                     let i = pairs.link as usize;
-                    let (ax0, ax1) = (x[i].fast_min(x[i + 1]), x[i].fast_max(x[i + 1]));
-                    let (ay0, ay1) = (y[i].fast_min(y[i + 1]), y[i].fast_max(y[i + 1]));
+                    let link = Boxes::of_segments((x[i], y[i]), (x[i + 1], y[i + 1]));
                     let mut lanes = pairs.lanes;
                     while lanes != 0 {
                         let l = lanes.trailing_zeros() as usize;
                         lanes &= lanes - 1;
                         let j = pairs.group as usize * LANES + l;
-                        let e = f64x4::splat(pairs.contact.as_array_ref()[l]);
-                        let overlap = x[j].fast_min(x[j + 1]).cmp_le(ax1 + e)
-                            & x[j].fast_max(x[j + 1]).cmp_ge(ax0 - e)
-                            & y[j].fast_min(y[j + 1]).cmp_le(ay1 + e)
-                            & y[j].fast_max(y[j + 1]).cmp_ge(ay0 - e);
-                        let overlap = overlap.move_mask() & alive;
+                        let grown = link.grown(broadcast(&pairs.contact, l));
+                        let other = Boxes::of_segments((x[j], y[j]), (x[j + 1], y[j + 1]));
+                        let overlap = other.overlap(&grown) & alive;
                         if overlap == 0 {
                             continue;
                         }
@@ -174,7 +161,7 @@ impl PlanarArmChecker {
                             (x[j + 1], y[j + 1]),
                             (x[i], y[i]),
                             (x[i + 1], y[i + 1]),
-                            f64x4::splat(pairs.contact2.as_array_ref()[l]),
+                            broadcast(&pairs.contact2, l),
                         );
                         alive &= !(overlap & touch);
                         if done(alive) {
