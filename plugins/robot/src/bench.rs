@@ -10,6 +10,7 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use waymaker::{Result, SeededRng, StateValidityChecker};
 
+use crate::checker::PlanarArmChecker;
 use crate::scene::PlanningScene;
 
 /// States are drawn in blocks of this many, outside the timed region.
@@ -173,7 +174,7 @@ pub fn benchmark_scene(
         batch_valid, valid,
         "the batched check disagrees with the single one"
     );
-    let fk_ns = time_fk(scene, n_states.min(1 << 20), seed);
+    let fk_ns = time_fk(&checker, n_states.min(1 << 20), seed);
     let plain = PlainChecker::new(scene);
     let (reference_ns_per_check, _, reference_valid) =
         median_pass(passes, || time_checker(&plain, n_states, seed));
@@ -268,29 +269,21 @@ fn time_blocks(
     (elapsed * 1e9 / n_states.max(1) as f64, valid)
 }
 
-fn time_fk(scene: &PlanningScene, n_states: usize, seed: u64) -> f64 {
-    let checker = scene.validity_checker();
-    let bounds = checker.joint_limits().bounds().to_vec();
-    let dof = bounds.len();
-    let mut rng = SeededRng::seed_from_u64(seed ^ 0x5eed);
-    let mut states = vec![0.0; BLOCK * dof];
+/// Mean ns of the forward kinematics alone (every joint position) on
+/// `n_states` states of their own seed.
+fn time_fk(checker: &PlanarArmChecker, n_states: usize, seed: u64) -> f64 {
+    let dof = checker.dof();
     let mut points = vec![[0.0; 2]; dof + 1];
-    let mut elapsed = 0.0;
-    let mut done = 0;
     let mut sink = 0.0;
-    while done < n_states {
-        let m = BLOCK.min(n_states - done);
-        fill(&mut rng, &bounds, &mut states[..m * dof]);
-        let t = Instant::now();
-        for q in states[..m * dof].chunks_exact(dof) {
+    let (ns, _) = time_blocks(checker, n_states, seed ^ 0x5eed, |states, _| {
+        for q in states.chunks_exact(dof) {
             checker.joint_positions_into(black_box(q), &mut points);
             sink += points[dof][0];
         }
-        elapsed += t.elapsed().as_secs_f64();
-        done += m;
-    }
+        0
+    });
     black_box(sink);
-    elapsed * 1e9 / n_states.max(1) as f64
+    ns
 }
 
 #[cfg(test)]
