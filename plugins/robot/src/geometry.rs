@@ -162,12 +162,11 @@ pub fn segment_segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2])
 /// ```
 #[inline(always)]
 pub fn capsules_touch(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2], contact2: f64) -> bool {
-    let splat = |p: [f64; 2]| (f64x4::splat(p[0]), f64x4::splat(p[1]));
     let lanes = capsules_touch_lanes(
-        splat(a),
-        splat(b),
-        splat(c),
-        splat(d),
+        splat_point(a),
+        splat_point(b),
+        splat_point(c),
+        splat_point(d),
         f64x4::splat(contact2),
     );
     lanes & 1 != 0
@@ -226,8 +225,14 @@ pub fn segment_rect_dist2(a: [f64; 2], b: [f64; 2], h: [f64; 2]) -> f64 {
 /// ```
 #[inline(always)]
 pub fn capsule_touches_rect(a: [f64; 2], b: [f64; 2], h: [f64; 2], r: f64) -> bool {
-    let splat = |p: [f64; 2]| (f64x4::splat(p[0]), f64x4::splat(p[1]));
-    capsule_touches_rect_lanes(splat(a), splat(b), splat(h), f64x4::splat(r)) & 1 != 0
+    let (a, b, h) = (splat_point(a), splat_point(b), splat_point(h));
+    capsule_touches_rect_lanes(a, b, h, f64x4::splat(r)) & 1 != 0
+}
+
+/// `p` in every lane, as `(x, y)` lanes.
+#[inline(always)]
+fn splat_point(p: [f64; 2]) -> (f64x4, f64x4) {
+    (f64x4::splat(p[0]), f64x4::splat(p[1]))
 }
 
 /// Per lane, whether point `p` is within `sqrt(e2)` of the segment
@@ -304,15 +309,15 @@ pub fn capsule_touches_rect_lanes(
     let (gx, gy) = (hx + r, hy + r);
     let (x0, x1) = (ax.fast_min(bx), ax.fast_max(bx));
     let (y0, y1) = (ay.fast_min(by), ay.fast_max(by));
+    // The segment's normal and its offset, for the third separating axis.
+    let (nx, ny) = (ay - by, bx - ax);
+    let offset = (nx * ax + ny * ay).abs();
     let meets = |hx: f64x4, hy: f64x4| {
-        let (nx, ny) = (ay - by, bx - ax);
         x0.cmp_le(hx)
             & x1.cmp_ge(-hx)
             & y0.cmp_le(hy)
             & y1.cmp_ge(-hy)
-            & (nx * ax + ny * ay)
-                .abs()
-                .cmp_le(nx.abs() * hx + ny.abs() * hy)
+            & offset.cmp_le(nx.abs() * hx + ny.abs() * hy)
     };
     let r2 = r * r;
     let corner = |cx: f64x4, cy: f64x4| point_near_segment_x4((cx, cy), a, b, r2).0;
