@@ -16,6 +16,16 @@ use crate::{
     Result, Route, SeededRng, Simulator, StateValidityChecker, StepOutcome, TimeParameterizer,
 };
 
+mod start_escape;
+mod valid_goal;
+
+pub use valid_goal::InvalidTargetHandling;
+
+/// Displacements at most this large (L-infinity, rad) after clamping the
+/// target into the joint limits are no motion: such an action is a direct
+/// step that holds, never a planner query.
+const ZERO_DISPLACEMENT: f64 = 1e-9;
+
 /// How the rewards along a planned trajectory become one reward.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -25,31 +35,6 @@ pub enum RewardAggregation {
     Discounted,
     /// `sum_i r_i`, the paper's plain sum.
     Sum,
-}
-
-/// What to do when the goal `g = q + a` is not a valid state.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum InvalidTargetHandling {
-    /// Move `g` back toward `q` by `step` (L-infinity, rad) per try, up to
-    /// `max_tries` tries, as MoPA-RL does (0.04 rad, 100 tries in 2-D).
-    BackOff {
-        /// Back-off per try (rad, L-infinity).
-        step: f64,
-        /// Largest number of tries.
-        max_tries: usize,
-    },
-    /// Report the action as a planner failure at once.
-    Fail,
-}
-
-impl Default for InvalidTargetHandling {
-    fn default() -> Self {
-        InvalidTargetHandling::BackOff {
-            step: 0.04,
-            max_tries: 100,
-        }
-    }
 }
 
 /// What a failed planner action does with its one env step.
@@ -85,6 +70,12 @@ pub struct AugmentedEnvSettings {
     pub interpolate_first: bool,
     /// Budget of one planner call.
     pub planning_budget: PlanningBudget,
+    /// Largest escape (L-infinity, rad) from a start state that the
+    /// physics left in contact (valid only under the simulator's
+    /// [`Simulator::contact_tolerant_checker`]) to the valid state the plan
+    /// starts from; 0 turns escapes off, so such starts fail as
+    /// `invalid_start`.
+    pub start_escape_distance: f64,
     /// Record every executed sample (for trajectory reuse and renders).
     pub record_samples: bool,
 }
@@ -99,6 +90,7 @@ impl Default for AugmentedEnvSettings {
             failure_penalty: 0.0,
             interpolate_first: true,
             planning_budget: PlanningBudget::default(),
+            start_escape_distance: 0.3,
             record_samples: true,
         }
     }
@@ -111,13 +103,13 @@ impl AugmentedEnvSettings {
         if !(self.gamma > 0.0 && self.gamma <= 1.0) {
             return err("gamma", "expected 0 < gamma <= 1");
         }
-        if !crate::error::is_positive(self.planning_budget.time_limit_s) {
-            return err("planning_budget.time_limit_s", "expected a value > 0");
-        }
-        if let InvalidTargetHandling::BackOff { step, .. } = self.invalid_target {
-            if !crate::error::is_positive(step) {
-                return err("invalid_target.step", "expected a value > 0");
-            }
+        self.planning_budget.validate()?;
+        self.invalid_target.validate()?;
+        if !(self.start_escape_distance.is_finite() && self.start_escape_distance >= 0.0) {
+            return err(
+                "start_escape_distance",
+                "expected a finite value >= 0 (rad; 0 turns escapes off)",
+            );
         }
         if let PlannerFailureHandling::ClippedStep { max_step } = self.planner_failure {
             if !crate::error::is_positive(max_step) {
@@ -157,8 +149,14 @@ pub struct AugmentedInfo {
     pub planner_failed: bool,
     /// Seconds spent planning and time-parameterizing.
     pub planning_time_s: f64,
-    /// Back-off tries used to make the target valid.
-    pub backoff_tries: usize,
+    /// Candidate goals tried to replace an invalid target (0: the target
+    /// was valid).
+    pub goal_candidates_tried: usize,
+    /// The target was invalid and a valid goal near it was used instead.
+    pub target_adjusted: bool,
+    /// The start was in a contact the physics allows, and the path first
+    /// escaped it.
+    pub start_escaped: bool,
     /// Environment steps this action used (`H`).
     pub env_steps: usize,
     /// The planner goal `g`, for planner actions.
@@ -202,6 +200,7 @@ pub struct AugmentedEnv {
     mapping: ActionMapping,
     settings: AugmentedEnvSettings,
     validator: DiscreteMotionValidator,
+    tolerant_validator: Option<DiscreteMotionValidator>,
     planner_rng: SeededRng,
     counters: Counters,
 }
@@ -257,7 +256,12 @@ impl AugmentedEnvBuilder {
             ));
         }
         let checker: Arc<dyn StateValidityChecker> = self.sim.static_validity_checker();
-        let validator = DiscreteMotionValidator::new(checker, self.sim.motion_resolution());
+        let resolution = self.sim.motion_resolution();
+        let validator = DiscreteMotionValidator::new(checker, resolution);
+        let tolerant_validator = self
+            .sim
+            .contact_tolerant_checker()
+            .map(|c| DiscreteMotionValidator::new(c, resolution));
         Ok(AugmentedEnv {
             sim: self.sim,
             planner: self.planner,
@@ -266,6 +270,7 @@ impl AugmentedEnvBuilder {
             mapping: self.mapping,
             settings: self.settings,
             validator,
+            tolerant_validator,
             planner_rng: SeededRng::seed_from_u64(0),
             counters: Counters::default(),
         })
@@ -339,7 +344,19 @@ impl AugmentedEnv {
         self.sim.reset(seed)
     }
 
+    /// The measured joint positions, clamped into the joint limits: a
+    /// simulator may report a joint a rounding error past its limit (rapier
+    /// keeps limits in `f32`), which the checker's inclusive `f64` limits
+    /// would call invalid.
+    pub fn joint_positions(&self) -> Vec<f64> {
+        self.sim.joint_limits().clamp(&self.sim.joint_positions())
+    }
+
     /// Executes one policy action (normalized to `[-1, 1]`).
+    ///
+    /// The target `q + Δq` is clamped into the joint limits and the action
+    /// routed on the displacement that is left; a planner action whose
+    /// clamped target is the current state is a direct step that holds.
     pub fn step(&mut self, action: &[f64]) -> Result<AugmentedStep> {
         Error::check_dim("AugmentedEnv::step action", self.action_dim(), action.len())?;
         if action.iter().any(|a| !a.is_finite()) {
@@ -349,11 +366,15 @@ impl AugmentedEnv {
         }
         let dof = self.sim.dof();
         let displacement = self.mapping.to_displacement(&action[..dof]);
-        let route = self.router.route(action, &displacement);
         self.counters.policy_interactions += 1;
-        let q = self.sim.joint_positions();
+        let q = self.joint_positions();
         let target: Vec<f64> = q.iter().zip(&displacement).map(|(a, b)| a + b).collect();
         let target = self.sim.joint_limits().clamp(&target);
+        let executed: Vec<f64> = target.iter().zip(&q).map(|(g, s)| g - s).collect();
+        let route = match self.router.route(action, &executed) {
+            Route::Plan if linf_norm(&executed) <= ZERO_DISPLACEMENT => Route::Direct,
+            route => route,
+        };
         match route {
             Route::Direct => self.direct_step(&target, route),
             Route::Plan => self.planner_step(&q, target),
@@ -382,7 +403,9 @@ impl AugmentedEnv {
                 straight_line: false,
                 planner_failed: false,
                 planning_time_s: 0.0,
-                backoff_tries: 0,
+                goal_candidates_tried: 0,
+                target_adjusted: false,
+                start_escaped: false,
                 env_steps: 1,
                 target: None,
                 success: out.info.success,
@@ -392,95 +415,109 @@ impl AugmentedEnv {
         })
     }
 
-    /// Makes the goal valid by backing off toward `q`; returns the goal and
-    /// the tries used, or `None`.
-    fn valid_target(&self, q: &[f64], target: Vec<f64>) -> (Option<Vec<f64>>, usize) {
+    /// Finds the path of a planner action: escape from an allowed contact,
+    /// a valid goal near the target, the straight line, and only when that
+    /// is blocked the planner.
+    fn plan_path(&mut self, q: &[f64], target: &[f64], query: &mut PlannerQuery) -> PathResult {
+        let limits = self.sim.joint_limits().clone();
         let checker = self.validator.state_checker();
-        if checker.is_valid(&target) {
-            return (Some(target), 0);
+        let mut start = q.to_vec();
+        if !checker.is_valid(q) {
+            let escaped = match (
+                &self.tolerant_validator,
+                self.settings.start_escape_distance,
+            ) {
+                (Some(tolerant), d) if d > 0.0 => start_escape::escape_start(
+                    checker,
+                    tolerant,
+                    &limits,
+                    q,
+                    target,
+                    d,
+                    &mut self.planner_rng,
+                ),
+                _ => None,
+            };
+            match escaped {
+                Some(e) => {
+                    query.start_escaped = true;
+                    start = e;
+                }
+                None => return Err(PlannerStatus::InvalidStart),
+            }
         }
-        let InvalidTargetHandling::BackOff { step, max_tries } = self.settings.invalid_target
-        else {
-            return (None, 0);
+        let (goal, tried) = self.settings.invalid_target.valid_goal(
+            checker,
+            &limits,
+            &start,
+            target,
+            &mut self.planner_rng,
+        );
+        query.goal_candidates_tried = tried;
+        let Some(goal) = goal else {
+            return Err(PlannerStatus::InvalidGoal);
         };
-        let delta: Vec<f64> = target.iter().zip(q).map(|(g, s)| g - s).collect();
-        let norm = linf_norm(&delta);
-        for k in 1..=max_tries {
-            let scale = 1.0 - k as f64 * step / norm;
-            if scale <= 0.0 {
-                return (None, k);
+        query.target_adjusted = tried > 0;
+        let problem = PlanningProblem {
+            start: &start,
+            goal: &goal,
+            validator: &self.validator,
+        };
+        let straight = if self.settings.interpolate_first {
+            straight_line_if_valid(&problem)
+        } else {
+            None
+        };
+        let mut path = match straight {
+            Some(path) => {
+                query.straight_line = true;
+                path
             }
-            let g: Vec<f64> = q.iter().zip(&delta).map(|(s, d)| s + scale * d).collect();
-            if checker.is_valid(&g) {
-                return (Some(g), k);
+            None => {
+                let planner = self
+                    .planner
+                    .as_mut()
+                    .expect("checked by the builder: a planning router has a planner");
+                let outcome = planner.plan(
+                    &problem,
+                    &self.settings.planning_budget,
+                    &mut self.planner_rng,
+                );
+                match (outcome.status, outcome.path) {
+                    (PlannerStatus::ExactSolution, Some(path)) => path,
+                    (PlannerStatus::ExactSolution, None) => return Err(PlannerStatus::NoSolution),
+                    (status, _) => return Err(status),
+                }
             }
+        };
+        if query.start_escaped {
+            path.states.insert(0, q.to_vec());
         }
-        (None, max_tries)
+        Ok(path)
     }
 
     fn planner_step(&mut self, q: &[f64], target: Vec<f64>) -> Result<AugmentedStep> {
         self.counters.planner_actions += 1;
         let started = Instant::now();
-        let (goal, backoff_tries) = self.valid_target(q, target.clone());
-        let mut straight_line = false;
-        let mut planned = match goal {
-            None => Err(PlannerStatus::InvalidGoal),
-            Some(goal) => {
-                let problem = PlanningProblem {
-                    start: q,
-                    goal: &goal,
-                    validator: &self.validator,
-                };
-                let straight = if self.settings.interpolate_first {
-                    straight_line_if_valid(&problem)
-                } else {
-                    None
-                };
-                match straight {
-                    Some(path) => {
-                        straight_line = true;
-                        Ok(path)
-                    }
-                    None => {
-                        let planner = self
-                            .planner
-                            .as_mut()
-                            .expect("checked by the builder: a planning router has a planner");
-                        let outcome = planner.plan(
-                            &problem,
-                            &self.settings.planning_budget,
-                            &mut self.planner_rng,
-                        );
-                        match (outcome.status, outcome.path) {
-                            (PlannerStatus::ExactSolution, Some(path)) => Ok(path),
-                            (PlannerStatus::ExactSolution, None) => Err(PlannerStatus::NoSolution),
-                            (status, _) => Err(status),
-                        }
-                    }
-                }
-            }
-        };
-        let mut trajectory = None;
-        if let Ok(path) = &planned {
-            match self.time_parameterize(path) {
-                Ok(t) if !t.is_empty() => trajectory = Some(t),
-                _ => planned = Err(PlannerStatus::NoSolution),
-            }
-        }
+        let mut query = PlannerQuery::default();
+        let planned = self.plan_path(q, &target, &mut query);
+        let planned = planned.and_then(|path| match self.time_parameterize(&path) {
+            Ok(t) if !t.is_empty() => Ok((path, t)),
+            _ => Err(PlannerStatus::NoSolution),
+        });
         let planning_time_s = started.elapsed().as_secs_f64();
-        let status = match &planned {
-            Ok(_) => PlannerStatus::ExactSolution,
-            Err(s) => *s,
+        self.counters.targets_adjusted += query.target_adjusted as u64;
+        self.counters.start_escapes += query.start_escaped as u64;
+        let (path, samples) = match planned {
+            Ok(p) => p,
+            Err(status) => {
+                return self.failed_planner_step(q, &target, status, planning_time_s, &query)
+            }
         };
-        let goal = planned
-            .as_ref()
-            .ok()
-            .and_then(|p| p.goal().map(|g| g.to_vec()));
-        let Some(samples) = trajectory else {
-            return self.failed_planner_step(q, &target, status, planning_time_s, backoff_tries);
-        };
-        if straight_line {
+        if query.straight_line {
             self.counters.straight_line_actions += 1;
+        } else {
+            self.counters.sampling_planner_solutions += 1;
         }
         let mut reward = 0.0;
         let mut undiscounted_reward = 0.0;
@@ -498,7 +535,7 @@ impl AugmentedEnv {
             }
             if self.settings.record_samples {
                 recorded.push(ExecutedSample {
-                    joint_positions: self.sim.joint_positions(),
+                    joint_positions: self.joint_positions(),
                     observation: self.sim.observation(),
                     reward: last.reward,
                     end_effector: last
@@ -513,6 +550,8 @@ impl AugmentedEnv {
             }
         }
         self.counters.env_steps += executed as u64;
+        self.counters.planner_env_steps += executed as u64;
+        self.counters.planner_durations.record(executed);
         let ee = last
             .info
             .end_effector
@@ -528,13 +567,15 @@ impl AugmentedEnv {
             info: AugmentedInfo {
                 route: Route::Plan,
                 planned: true,
-                planner_status: Some(status),
-                straight_line,
+                planner_status: Some(PlannerStatus::ExactSolution),
+                straight_line: query.straight_line,
                 planner_failed: false,
                 planning_time_s,
-                backoff_tries,
+                goal_candidates_tried: query.goal_candidates_tried,
+                target_adjusted: query.target_adjusted,
+                start_escaped: query.start_escaped,
                 env_steps: executed,
-                target: goal,
+                target: path.goal().map(|g| g.to_vec()),
                 success: last.info.success,
                 end_effector: ee,
                 samples: recorded,
@@ -557,15 +598,36 @@ impl AugmentedEnv {
         Ok(trajectory.positions)
     }
 
+    /// The env steps a planner action moving in a straight line from `from`
+    /// to `to` takes when executed from rest (the time parameterizer's
+    /// sample count); 1 for a router that never plans. Trajectory reuse
+    /// labels relabelled segments with it.
+    pub fn straight_line_duration(&mut self, from: &[f64], to: &[f64]) -> Result<usize> {
+        let limits = self.sim.motion_limits();
+        let dt = self.sim.control_period();
+        match self.parameterizer.as_mut() {
+            None => Ok(1),
+            Some(p) => Ok(p.straight_line_samples(from, to, &limits, dt)?.max(1)),
+        }
+    }
+
     fn failed_planner_step(
         &mut self,
         q: &[f64],
         target: &[f64],
         status: PlannerStatus,
         planning_time_s: f64,
-        backoff_tries: usize,
+        query: &PlannerQuery,
     ) -> Result<AugmentedStep> {
         self.counters.planner_failures += 1;
+        match status {
+            PlannerStatus::InvalidStart => self.counters.failed_invalid_start += 1,
+            PlannerStatus::InvalidGoal => self.counters.failed_invalid_goal += 1,
+            PlannerStatus::Timeout => self.counters.failed_timeout += 1,
+            PlannerStatus::NoSolution | PlannerStatus::ExactSolution => {
+                self.counters.failed_no_solution += 1
+            }
+        }
         let step_target = match self.settings.planner_failure {
             PlannerFailureHandling::Hold => q.to_vec(),
             PlannerFailureHandling::ClippedStep { max_step } => {
@@ -581,11 +643,24 @@ impl AugmentedEnv {
         step.info.planner_status = Some(status);
         step.info.planner_failed = true;
         step.info.planning_time_s = planning_time_s;
-        step.info.backoff_tries = backoff_tries;
+        step.info.goal_candidates_tried = query.goal_candidates_tried;
+        step.info.target_adjusted = query.target_adjusted;
+        step.info.start_escaped = query.start_escaped;
         step.info.target = Some(target.to_vec());
         Ok(step)
     }
 }
+
+/// How one planner query was prepared and solved.
+#[derive(Default)]
+struct PlannerQuery {
+    goal_candidates_tried: usize,
+    target_adjusted: bool,
+    start_escaped: bool,
+    straight_line: bool,
+}
+
+type PathResult = std::result::Result<JointPath, PlannerStatus>;
 
 #[cfg(test)]
 mod tests;

@@ -18,31 +18,102 @@ pub struct PlanningProblem<'a> {
 }
 
 /// How long a planner may work on one query.
+///
+/// The default is an iteration limit only, so that the same seed gives the
+/// same plans on any machine and a resumed run continues exactly; a
+/// wall-clock limit (OMPL's and MoPA-RL's way) stays available and, when
+/// both are set, whichever runs out first ends the query.
+///
+/// ```
+/// let budget: waymaker::PlanningBudget = toml::from_str("time_limit_s = 1.0").unwrap();
+/// assert_eq!(budget.max_iterations, None);
+/// assert!(budget.validate().is_ok());
+/// assert!(waymaker::PlanningBudget::default().max_iterations.is_some());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanningBudget {
-    /// Wall-clock limit in seconds.
-    pub time_limit_s: f64,
-    /// Optional limit on planner iterations (tree extensions, roadmap
-    /// samples); a deterministic budget for reproducible runs.
+    /// Optional wall-clock limit in seconds (not reproducible across
+    /// machines or loads).
+    #[serde(default)]
+    pub time_limit_s: Option<f64>,
+    /// Limit on planner iterations (tree extensions, roadmap samples): the
+    /// deterministic budget.
     #[serde(default)]
     pub max_iterations: Option<usize>,
 }
 
+/// Default of [`PlanningBudget::max_iterations`]: RRT-Connect solves the
+/// shipped tasks' blocked queries in a few hundred iterations; this leaves
+/// an order of magnitude to spare while bounding a hopeless query to a few
+/// milliseconds.
+pub const DEFAULT_MAX_ITERATIONS: usize = 5_000;
+
 impl Default for PlanningBudget {
-    /// MoPA-RL's 1.0 s limit, no iteration limit.
     fn default() -> Self {
         Self {
-            time_limit_s: 1.0,
-            max_iterations: None,
+            time_limit_s: None,
+            max_iterations: Some(DEFAULT_MAX_ITERATIONS),
         }
     }
 }
 
 impl PlanningBudget {
-    /// The time limit as a [`Duration`].
+    /// A wall-clock budget of `seconds` with no iteration limit.
+    pub fn wall_clock(seconds: f64) -> Self {
+        Self {
+            time_limit_s: Some(seconds),
+            max_iterations: None,
+        }
+    }
+
+    /// An iteration budget with no wall-clock limit.
+    pub fn iterations(n: usize) -> Self {
+        Self {
+            time_limit_s: None,
+            max_iterations: Some(n),
+        }
+    }
+
+    /// The time limit as a [`Duration`] ([`Duration::MAX`] when unset).
     pub fn time_limit(&self) -> Duration {
-        Duration::from_secs_f64(self.time_limit_s.max(0.0))
+        match self.time_limit_s {
+            Some(s) => Duration::from_secs_f64(s.max(0.0)),
+            None => Duration::MAX,
+        }
+    }
+
+    /// What is left of this budget after `elapsed_s` seconds (the iteration
+    /// limit is handed on whole).
+    pub fn remaining_after(&self, elapsed_s: f64) -> Self {
+        Self {
+            time_limit_s: self.time_limit_s.map(|s| (s - elapsed_s).max(0.0)),
+            max_iterations: self.max_iterations,
+        }
+    }
+
+    /// Checks that the budget is finite: at least one limit, each > 0.
+    pub fn validate(&self) -> Result<()> {
+        let err = |f: &str, m: String| Err(crate::Error::config("<config>", f, m));
+        if let Some(s) = self.time_limit_s {
+            if !crate::error::is_positive(s) {
+                return err(
+                    "env.planning_budget.time_limit_s",
+                    format!("is {s}; expected a finite value > 0 (seconds)"),
+                );
+            }
+        }
+        match (self.time_limit_s, self.max_iterations) {
+            (_, Some(0)) => err(
+                "env.planning_budget.max_iterations",
+                "is 0; expected at least 1".into(),
+            ),
+            (None, None) => err(
+                "env.planning_budget",
+                "sets no limit; expected max_iterations (deterministic) or time_limit_s".into(),
+            ),
+            _ => Ok(()),
+        }
     }
 }
 

@@ -62,6 +62,16 @@ pub trait Simulator: Send {
     fn step(&mut self, target: &[f64]) -> Result<StepOutcome>;
     /// Validity checker over the static scene (manipulable objects excluded).
     fn static_validity_checker(&self) -> Arc<dyn StateValidityChecker>;
+    /// A looser checker that accepts the contacts the physics can leave the
+    /// robot in: a position-controlled arm pressed against an obstacle or
+    /// folded onto itself rests a few millimetres inside it. A planner
+    /// action that starts in such a state escapes it along a motion valid
+    /// under this checker before planning (see
+    /// [`AugmentedEnvSettings::start_escape_distance`](crate::AugmentedEnvSettings)).
+    /// `None` (the default): such starts fail as `invalid_start`.
+    fn contact_tolerant_checker(&self) -> Option<Arc<dyn StateValidityChecker>> {
+        None
+    }
     /// Euclidean joint-space resolution at which planned motions are checked.
     fn motion_resolution(&self) -> f64 {
         0.01

@@ -73,6 +73,7 @@ impl StateValidityChecker for BoxWorld {
 /// `-||q - goal||`; success (terminal) within `goal_tolerance`.
 pub struct PointRobotSim {
     world: Arc<BoxWorld>,
+    contact_world: Option<Arc<BoxWorld>>,
     validator: DiscreteMotionValidator,
     start: [f64; 2],
     goal: [f64; 2],
@@ -89,6 +90,7 @@ pub struct PointRobotSim {
 /// Builder of [`PointRobotSim`].
 pub struct PointRobotSimBuilder {
     boxes: Option<Vec<Aabb>>,
+    penetration: f64,
     start: [f64; 2],
     goal: [f64; 2],
     random_goal: bool,
@@ -107,6 +109,13 @@ impl PointRobotSimBuilder {
     /// Nominal start (default `(-0.8, 0)`).
     pub fn start(mut self, start: [f64; 2]) -> Self {
         self.start = start;
+        self
+    }
+    /// Lets the robot sink up to `depth` into a box it is driven against,
+    /// as a position-controlled arm pressed onto an obstacle does; the
+    /// boxes shrunk by `depth` are then its contact-tolerant checker.
+    pub fn penetration(mut self, depth: f64) -> Self {
+        self.penetration = depth;
         self
     }
     /// Goal (default `(0.8, 0)`).
@@ -145,9 +154,27 @@ impl PointRobotSimBuilder {
             Some(b) => BoxWorld::new(b),
             None => BoxWorld::default(),
         });
-        let validator = DiscreteMotionValidator::new(world.clone(), 0.005);
+        let contact_world = (self.penetration > 0.0).then(|| {
+            let d = self.penetration;
+            Arc::new(BoxWorld::new(
+                world
+                    .boxes
+                    .iter()
+                    .map(|b| Aabb {
+                        min: [b.min[0] + d, b.min[1] + d],
+                        max: [b.max[0] - d, b.max[1] - d],
+                    })
+                    .collect(),
+            ))
+        });
+        let physical: Arc<dyn StateValidityChecker> = match &contact_world {
+            Some(c) => c.clone(),
+            None => world.clone(),
+        };
+        let validator = DiscreteMotionValidator::new(physical, 0.005);
         PointRobotSim {
             world,
+            contact_world,
             validator,
             start: self.start,
             goal: self.goal,
@@ -168,6 +195,7 @@ impl PointRobotSim {
     pub fn builder() -> PointRobotSimBuilder {
         PointRobotSimBuilder {
             boxes: None,
+            penetration: 0.0,
             start: [-0.8, 0.0],
             goal: [0.8, 0.0],
             random_goal: false,
@@ -276,6 +304,11 @@ impl Simulator for PointRobotSim {
     }
     fn static_validity_checker(&self) -> Arc<dyn StateValidityChecker> {
         self.world.clone()
+    }
+    fn contact_tolerant_checker(&self) -> Option<Arc<dyn StateValidityChecker>> {
+        self.contact_world
+            .clone()
+            .map(|c| c as Arc<dyn StateValidityChecker>)
     }
     fn end_effector(&self) -> Option<Vec<f64>> {
         Some(self.q.clone())

@@ -94,6 +94,22 @@ pub trait TimeParameterizer: Send {
         limits: &MotionLimits,
         dt: f64,
     ) -> Result<Trajectory>;
+
+    /// Number of samples (env steps at `dt`) of the rest-to-rest motion
+    /// along the straight segment `from -> to`. The default parameterizes
+    /// the segment and counts; parameterizers with a closed form for one
+    /// segment override it (trajectory reuse asks this for every relabelled
+    /// segment).
+    fn straight_line_samples(
+        &mut self,
+        from: &[f64],
+        to: &[f64],
+        limits: &MotionLimits,
+        dt: f64,
+    ) -> Result<usize> {
+        let path = JointPath::new(vec![from.to_vec(), to.to_vec()]);
+        Ok(self.parameterize(&path, limits, dt)?.len())
+    }
 }
 
 /// A time parameterizer's configuration, selectable in TOML by `type`.

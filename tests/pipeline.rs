@@ -92,7 +92,7 @@ fn exported_task_scenes_are_solvable_bench_scenes() {
             .build()
             .unwrap();
         let budget = waymaker::PlanningBudget {
-            time_limit_s: 5.0,
+            time_limit_s: Some(5.0),
             max_iterations: None,
         };
         let mut paths = Vec::new();

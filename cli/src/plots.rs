@@ -80,57 +80,131 @@ impl Figure for SuccessCurves<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let x_max = self
-            .bands
-            .iter()
-            .flat_map(|b| b.points.iter().map(|p| p.0))
-            .fold(1.0f64, f64::max);
         root.fill(&WHITE).map_err(plot_err)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(self.title, ("sans-serif", 26))
-            .margin(16)
-            .x_label_area_size(48)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..x_max, 0.0..1.02)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("environment steps")
-            .y_desc("success rate")
-            .x_label_formatter(&|x| human_steps(*x))
-            .light_line_style(RGBColor(0xee, 0xee, 0xee))
-            .draw()
-            .map_err(plot_err)?;
-        for (i, band) in self.bands.iter().enumerate() {
-            let c = colour(i);
-            if band.points.iter().any(|p| p.2 != p.1 || p.3 != p.1) {
-                let mut poly: Vec<(f64, f64)> = band.points.iter().map(|p| (p.0, p.3)).collect();
-                poly.extend(band.points.iter().rev().map(|p| (p.0, p.2)));
-                chart
-                    .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))
-                    .map_err(plot_err)?;
-            }
+        draw_bands(
+            root,
+            self.title,
+            "success rate",
+            Some((0.0, 1.02)),
+            self.bands,
+        )
+    }
+}
+
+/// A run's learning curve: evaluation success (top) and evaluation return
+/// (bottom), one band per evaluation mode. Success stays at 0 for a long
+/// time; the return shows progress before it moves.
+pub struct LearningCurve<'a> {
+    /// Title of the success panel.
+    pub title: &'a str,
+    /// Success rate with its interval, per mode.
+    pub success: &'a [Band],
+    /// Mean evaluation return, per mode (no interval).
+    pub returns: &'a [Band],
+}
+
+impl Figure for LearningCurve<'_> {
+    fn size(&self) -> (u32, u32) {
+        (960, 1000)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(plot_err)?;
+        let areas = root.split_evenly((2, 1));
+        draw_bands(
+            &areas[0],
+            self.title,
+            "success rate",
+            Some((0.0, 1.02)),
+            self.success,
+        )?;
+        draw_bands(
+            &areas[1],
+            "evaluation return",
+            "mean episode return",
+            None,
+            self.returns,
+        )
+    }
+}
+
+/// Draws `bands` (line with a shaded interval) on `area`; `y_range` `None`
+/// fits the data.
+fn draw_bands<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    y_desc: &str,
+    y_range: Option<(f64, f64)>,
+    bands: &[Band],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let x_max = bands
+        .iter()
+        .flat_map(|b| b.points.iter().map(|p| p.0))
+        .fold(1.0f64, f64::max);
+    let (y_lo, y_hi) = y_range.unwrap_or_else(|| {
+        let (lo, hi) = bands
+            .iter()
+            .flat_map(|b| b.points.iter().flat_map(|p| [p.1, p.2, p.3]))
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v), h.max(v))
+            });
+        if lo.is_finite() && hi > lo {
+            let pad = 0.05 * (hi - lo);
+            (lo - pad, hi + pad)
+        } else if lo.is_finite() {
+            (lo - 1.0, lo + 1.0)
+        } else {
+            (0.0, 1.0)
+        }
+    });
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, y_lo..y_hi)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("environment steps")
+        .y_desc(y_desc)
+        .x_label_formatter(&|x| human_steps(*x))
+        .light_line_style(RGBColor(0xee, 0xee, 0xee))
+        .draw()
+        .map_err(plot_err)?;
+    for (i, band) in bands.iter().enumerate() {
+        let c = colour(i);
+        if band.points.iter().any(|p| p.2 != p.1 || p.3 != p.1) {
+            let mut poly: Vec<(f64, f64)> = band.points.iter().map(|p| (p.0, p.3)).collect();
+            poly.extend(band.points.iter().rev().map(|p| (p.0, p.2)));
             chart
-                .draw_series(LineSeries::new(
-                    band.points.iter().map(|p| (p.0, p.1)),
-                    c.stroke_width(3),
-                ))
-                .map_err(plot_err)?
-                .label(band.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                });
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))
+                .map_err(plot_err)?;
         }
         chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .label_font(("sans-serif", 18))
-            .draw()
-            .map_err(plot_err)?;
-        Ok(())
+            .draw_series(LineSeries::new(
+                band.points.iter().map(|p| (p.0, p.1)),
+                c.stroke_width(3),
+            ))
+            .map_err(plot_err)?
+            .label(band.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
     }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 18))
+        .draw()
+        .map_err(plot_err)?;
+    Ok(())
 }
 
 /// End-effector positions, one panel per run, side by side.

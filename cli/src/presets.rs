@@ -16,6 +16,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../configs/pusher-4obs-sac.toml"),
     ),
     (
+        "pusher-4obs-sac-large",
+        include_str!("../../configs/pusher-4obs-sac-large.toml"),
+    ),
+    (
         "pusher-2obs-mp-sac",
         include_str!("../../configs/pusher-2obs-mp-sac.toml"),
     ),

@@ -55,9 +55,15 @@ impl BarObserver {
             .set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
 
-    /// Ends the bar.
+    /// Ends the bar where the run stopped: full after a finished run, at
+    /// the step reached after Ctrl-C (indicatif's `finish` would jump to
+    /// the end).
     pub fn finish(&self) {
-        self.bar.finish();
+        if self.interrupted() || self.bar.position() < self.bar.length().unwrap_or(0) {
+            self.bar.abandon();
+        } else {
+            self.bar.finish();
+        }
     }
 }
 
@@ -67,7 +73,12 @@ impl TrainObserver for BarObserver {
         let eval = self
             .last_eval
             .as_ref()
-            .map(|e| format!(" | eval {:.2}", e.success_rate))
+            .map(|e| {
+                format!(
+                    " | eval {:.2} (deterministic {:.2})",
+                    e.stochastic.success_rate, e.deterministic.success_rate
+                )
+            })
             .unwrap_or_default();
         self.bar.set_message(format!(
             "| {} actions | return {:.1} | success {:.2} | planner {:.2} | {:.0} steps/s{eval}",

@@ -411,3 +411,158 @@ fn explore_and_render_draw_runs() {
         assert!(dir.path().join("r").join(f).exists(), "{f}");
     }
 }
+
+/// Every file under `dir` (recursively), by relative path, with its bytes.
+fn snapshot(dir: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(d) = pending.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                pending.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_path_buf();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// Trains the point robot into `dir/run` and returns the run directory.
+fn train_point(dir: &Path) -> std::path::PathBuf {
+    let cfg = write_config(dir, "point.toml", POINT);
+    let out = waymaker(&["train", &cfg, "--quiet", "--out", "run"], dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let run = dir.join("run");
+    assert!(
+        run.join("checkpoint/manifest.json").exists(),
+        "the trainer writes checkpoint/manifest.json"
+    );
+    run
+}
+
+#[test]
+fn eval_and_render_leave_every_file_of_a_live_run_byte_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = train_point(dir.path());
+    // Emulate a run that is still training: rows written after the last
+    // checkpoint, which `train --resume` would drop but `eval` must keep.
+    for name in [
+        "episodes.csv",
+        "episodes.jsonl",
+        "eval.csv",
+        "eval.jsonl",
+        "end_effector.csv",
+    ] {
+        let p = run.join(name);
+        let last = rows(&p).last().unwrap().clone();
+        let mut f = std::fs::OpenOptions::new().append(true).open(&p).unwrap();
+        std::io::Write::write_all(&mut f, format!("{last}\n").as_bytes()).unwrap();
+    }
+    let episodes_rows = rows(&run.join("episodes.csv")).len();
+    let eval_rows = rows(&run.join("eval.csv")).len();
+    let before = snapshot(&run);
+    assert!(before.keys().any(|p| p.starts_with("checkpoint/agent")));
+
+    let out = waymaker(&["eval", "run", "--episodes", "2"], dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let record: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert!(record.to_string().contains("success_rate"), "{record}");
+    assert_eq!(rows(&run.join("episodes.csv")).len(), episodes_rows);
+    assert_eq!(rows(&run.join("eval.csv")).len(), eval_rows);
+    let after = snapshot(&run);
+    assert_eq!(
+        before.keys().collect::<Vec<_>>(),
+        after.keys().collect::<Vec<_>>(),
+        "eval added or removed files"
+    );
+    for (path, bytes) in &before {
+        assert!(after[path] == *bytes, "eval changed {}", path.display());
+    }
+
+    // `render` reads the run the same way; the point robot has no renderer,
+    // so it fails (exit code 2) and must leave the run as it was too.
+    let out = waymaker(&["render", "run"], dir.path());
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(snapshot(&run) == before, "render changed the run directory");
+}
+
+#[test]
+fn eval_refuses_a_corrupted_checkpoint_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = train_point(dir.path());
+    let ckpt = run.join("checkpoint");
+    let agent_file = {
+        let mut files: Vec<_> = std::fs::read_dir(ckpt.join("agent"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_file())
+            .collect();
+        files.sort();
+        files.into_iter().next().expect("the agent wrote a file")
+    };
+    let state_file = ckpt.join("state.json");
+    let run_before = snapshot(&run);
+    let eval = || waymaker(&["eval", "run", "--episodes", "2"], dir.path());
+    let refused = |what: &str, needle: &str| {
+        let out = eval();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{what}: {err}");
+        assert!(err.contains(needle), "{what}: expected {needle:?} in {err}");
+    };
+    // Intact, it loads.
+    assert!(eval().status.success());
+
+    for file in [&agent_file, &state_file] {
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        let original = std::fs::read(file).unwrap();
+        // One flipped bit anywhere: never loaded silently.
+        let n = original.len();
+        for (k, i) in [0, 1, n / 7, n / 3, n / 2, 2 * n / 3, n - 2, n - 1]
+            .into_iter()
+            .enumerate()
+        {
+            let mut bytes = original.clone();
+            bytes[i] ^= 1 << (k % 8);
+            std::fs::write(file, &bytes).unwrap();
+            refused(&format!("{name}: bit {} of byte {i}", k % 8), &name);
+        }
+        // Truncated.
+        std::fs::write(file, &original[..n - 1]).unwrap();
+        refused(&format!("{name} truncated"), &name);
+        // Deleted.
+        std::fs::remove_file(file).unwrap();
+        refused(&format!("{name} deleted"), &name);
+        std::fs::write(file, &original).unwrap();
+        assert!(eval().status.success(), "{name} restored");
+    }
+    // An extra file in the checkpoint.
+    let extra = ckpt.join("agent/stray.bin");
+    std::fs::write(&extra, b"x").unwrap();
+    refused("extra file", "stray.bin");
+    std::fs::remove_file(&extra).unwrap();
+    // A missing manifest (a checkpoint from before checksums).
+    let manifest = ckpt.join("manifest.json");
+    let original = std::fs::read(&manifest).unwrap();
+    std::fs::remove_file(&manifest).unwrap();
+    refused("no manifest", "manifest.json");
+    std::fs::write(&manifest, &original).unwrap();
+    // After all that, the run is as it was and loads again.
+    assert!(snapshot(&run) == run_before);
+    assert!(eval().status.success());
+}

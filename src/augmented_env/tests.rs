@@ -129,11 +129,24 @@ fn the_planner_is_called_only_when_the_straight_line_is_blocked() {
 
 #[test]
 fn an_invalid_target_backs_off_toward_q() {
-    let mut env = default_env([-0.5, 0.0]);
+    let settings = AugmentedEnvSettings {
+        invalid_target: InvalidTargetHandling::BackOff {
+            step: 0.04,
+            max_tries: 100,
+        },
+        ..Default::default()
+    };
+    let mut env = env_with(
+        sim_at([-0.5, 0.0]),
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        settings,
+    );
     env.reset(1);
     // g = (0, 0) is inside the wall [-0.2, 0.2] x [-0.5, 0.5].
     let s = env.step(&[0.25, 0.0]).unwrap();
-    assert_eq!(s.info.backoff_tries, 6);
+    assert_eq!(s.info.goal_candidates_tried, 6);
+    assert!(s.info.target_adjusted);
     let g = s.info.target.clone().unwrap();
     assert!(close(&g, &[-0.24, 0.0], 1e-12), "{g:?}");
     assert!(close(&q(&env), &[-0.24, 0.0], 1e-12));
@@ -351,4 +364,123 @@ fn the_same_seed_replays_the_same_episode() {
         obs
     };
     assert_eq!(run(), run());
+}
+
+#[test]
+fn an_invalid_target_is_projected_to_the_nearest_valid_goal() {
+    // g = (0.15, 0) is 0.05 from the wall's far face and 0.35 from its near
+    // face: projection picks the far side, where back-off toward q would
+    // pick the near one. The scripted planner goes around the wall.
+    let planner = ScriptedPlanner::via(vec![vec![-0.4, 0.7], vec![0.4, 0.7]]);
+    let mut env = env_with(
+        sim_at([-0.5, 0.0]),
+        Box::new(planner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        AugmentedEnvSettings::default(),
+    );
+    env.reset(1);
+    let s = env.step(&[0.325, 0.0]).unwrap();
+    assert!(!s.info.planner_failed, "{:?}", s.info.planner_status);
+    assert!(s.info.target_adjusted && s.info.goal_candidates_tried > 0);
+    let g = s.info.target.clone().unwrap();
+    assert!(g[0] > 0.2 && distance_to(&g, &[0.15, 0.0]) < 0.15, "{g:?}");
+    assert!(close(&q(&env), &g, 1e-12));
+    assert_eq!(env.counters().targets_adjusted, 1);
+}
+
+fn distance_to(a: &[f64], b: &[f64]) -> f64 {
+    crate::space::distance(a, b)
+}
+
+#[test]
+fn a_target_clipped_onto_the_current_state_is_a_direct_step() {
+    // At the corner (1, 1) of the joint box, a large action further out is
+    // clipped onto q: nothing to plan, no failure.
+    let mut env = default_env([0.95, 0.95]);
+    env.reset(1);
+    for _ in 0..3 {
+        env.step(&[0.05, 0.05]).unwrap();
+    }
+    assert!(close(&q(&env), &[1.0, 1.0], 1e-12));
+    let s = env.step(&[1.0, 1.0]).unwrap();
+    assert_eq!(s.info.route, Route::Direct);
+    assert!(!s.info.planned && !s.info.planner_failed);
+    assert_eq!(s.duration, 1);
+    assert_eq!(env.counters().planner_actions, 0);
+    // Clipped to a small displacement: a direct step of what is left.
+    let s = env.step(&[1.0, -0.02]).unwrap();
+    assert_eq!(s.info.route, Route::Direct);
+    assert!(close(&q(&env), &[1.0, 0.96], 1e-12), "{:?}", q(&env));
+}
+
+/// A point robot that sinks 0.01 into boxes it is driven against, its
+/// contact-tolerant checker allowing that.
+fn pressed_env(settings: AugmentedEnvSettings) -> AugmentedEnv {
+    let sim = PointRobotSim::builder()
+        .start([-0.3, 0.0])
+        .start_noise(0.0)
+        .penetration(0.01)
+        .build();
+    env_with(
+        sim,
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        settings,
+    )
+}
+
+#[test]
+fn a_planner_action_from_a_state_pressed_into_an_obstacle_escapes_it() {
+    let mut env = pressed_env(AugmentedEnvSettings::default());
+    env.reset(1);
+    // Drive into the wall (x >= -0.2) with direct steps: the robot sinks in.
+    for _ in 0..4 {
+        env.step(&[0.05, 0.0]).unwrap();
+    }
+    let pressed = q(&env);
+    assert!(
+        pressed[0] > -0.2 && pressed[0] <= -0.19 + 1e-9,
+        "{pressed:?}"
+    );
+    let strict = env.simulator().static_validity_checker();
+    assert!(!strict.is_valid(&pressed), "the start must be in contact");
+    // A planner action up and away: the path first leaves the contact
+    // along the line to the goal, then goes there.
+    let s = env.step(&[-0.05, 0.3]).unwrap();
+    assert!(!s.info.planner_failed, "{:?}", s.info.planner_status);
+    assert!(s.info.start_escaped);
+    assert!(strict.is_valid(&q(&env)), "ends valid: {:?}", q(&env));
+    assert!(q(&env)[1] > 0.5, "moved up: {:?}", q(&env));
+    assert_eq!(env.counters().start_escapes, 1);
+    // Asked to go further in, the target is projected out of the wall and
+    // the escape found around the start.
+    env.reset(1);
+    for _ in 0..4 {
+        env.step(&[0.05, 0.0]).unwrap();
+    }
+    let s = env.step(&[0.075, 0.0]).unwrap();
+    assert!(
+        s.info.start_escaped && s.info.target_adjusted,
+        "{:?}",
+        s.info
+    );
+    assert!(!s.info.planner_failed, "{:?}", s.info.planner_status);
+    assert!(strict.is_valid(&q(&env)));
+}
+
+#[test]
+fn without_escapes_a_pressed_start_fails_as_invalid_start() {
+    let settings = AugmentedEnvSettings {
+        start_escape_distance: 0.0,
+        ..Default::default()
+    };
+    let mut env = pressed_env(settings);
+    env.reset(1);
+    for _ in 0..4 {
+        env.step(&[0.05, 0.0]).unwrap();
+    }
+    let s = env.step(&[-0.3, 0.0]).unwrap();
+    assert!(s.info.planner_failed);
+    assert_eq!(s.info.planner_status, Some(PlannerStatus::InvalidStart));
+    assert_eq!(env.counters().failed_invalid_start, 1);
 }

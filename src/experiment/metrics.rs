@@ -31,10 +31,76 @@ pub struct EpisodeRecord {
     pub straight_line_ratio: f64,
     /// Planner actions that failed.
     pub planner_failures: u64,
+    /// Planner actions by outcome.
+    #[serde(flatten)]
+    pub planner: PlannerUsage,
+    /// Gradient updates the agent made during the episode (reused segments
+    /// included).
+    #[serde(default)]
+    pub updates: u64,
     /// Seconds spent planning in the episode.
     pub planning_time_s: f64,
     /// Wall-clock seconds since the run started (over all resumes).
     pub wall_time_s: f64,
+}
+
+/// What became of the planner actions of an episode or an evaluation: each
+/// ends as a straight line, a sampling-planner path or a failure by status;
+/// `target_adjusted` and `start_escaped` say how queries were prepared.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PlannerUsage {
+    /// Actions routed to the planner.
+    pub planner_actions: u64,
+    /// Solved by the straight line.
+    pub straight_line: u64,
+    /// Solved by the sampling planner (the line was blocked).
+    pub sampling_planner: u64,
+    /// The target was invalid and replaced by a valid goal near it.
+    pub target_adjusted: u64,
+    /// The start was in an allowed contact and was escaped first.
+    pub start_escaped: u64,
+    /// Failed: invalid start, no escape.
+    pub failed_invalid_start: u64,
+    /// Failed: no valid goal near the target.
+    pub failed_invalid_goal: u64,
+    /// Failed: the planning budget ran out.
+    pub failed_timeout: u64,
+    /// Failed: no path or no trajectory.
+    pub failed_no_solution: u64,
+    /// Mean env steps `H` of the successful planner actions.
+    pub mean_planner_duration: f64,
+    /// Successful planner actions by `H` (CSV columns `h_…`).
+    #[serde(rename = "h")]
+    pub durations: crate::counters::DurationHistogram,
+}
+
+impl PlannerUsage {
+    /// The usage recorded in counters accumulated over an interval (see
+    /// [`Counters::since`](crate::Counters::since)).
+    pub fn from_counters(c: &crate::Counters) -> Self {
+        Self {
+            planner_actions: c.planner_actions,
+            straight_line: c.straight_line_actions,
+            sampling_planner: c.sampling_planner_solutions,
+            target_adjusted: c.targets_adjusted,
+            start_escaped: c.start_escapes,
+            failed_invalid_start: c.failed_invalid_start,
+            failed_invalid_goal: c.failed_invalid_goal,
+            failed_timeout: c.failed_timeout,
+            failed_no_solution: c.failed_no_solution,
+            mean_planner_duration: c.mean_planner_duration(),
+            durations: c.planner_durations,
+        }
+    }
+
+    /// Failed planner actions.
+    pub fn failures(&self) -> u64 {
+        self.failed_invalid_start
+            + self.failed_invalid_goal
+            + self.failed_timeout
+            + self.failed_no_solution
+    }
 }
 
 /// Appends records of type `T` to `<stem>.csv` and `<stem>.jsonl`.
@@ -73,24 +139,22 @@ impl MetricsLog {
     pub fn append<T: Serialize>(&self, record: &T) -> Result<()> {
         let value = serde_json::to_value(record)
             .map_err(|e| Error::InvalidInput(format!("metrics record: {e}")))?;
-        let map = value
-            .as_object()
-            .ok_or_else(|| Error::InvalidInput("metrics record must be a struct".into()))?;
+        if !value.is_object() {
+            return Err(Error::InvalidInput(
+                "metrics record must be a struct".into(),
+            ));
+        }
+        let mut columns = Vec::new();
+        flatten_columns("", &value, &mut columns);
         let new_csv = !self.csv.exists();
         let mut csv = open_append(&self.csv)?;
         let line = |s: String| s + "\n";
         if new_csv {
-            let header: Vec<&str> = map.keys().map(|k| k.as_str()).collect();
+            let header: Vec<&str> = columns.iter().map(|(k, _)| k.as_str()).collect();
             csv.write_all(line(header.join(",")).as_bytes())
                 .map_err(|e| Error::io(&self.csv, e))?;
         }
-        let row: Vec<String> = map
-            .values()
-            .map(|v| match v {
-                serde_json::Value::String(s) => s.clone(),
-                other => other.to_string(),
-            })
-            .collect();
+        let row: Vec<&str> = columns.iter().map(|(_, v)| v.as_str()).collect();
         csv.write_all(line(row.join(",")).as_bytes())
             .map_err(|e| Error::io(&self.csv, e))?;
         let mut jsonl = open_append(&self.jsonl)?;
@@ -99,7 +163,7 @@ impl MetricsLog {
             .map_err(|e| Error::io(&self.jsonl, e))
     }
 
-    /// Reads every record of the JSONL file.
+    /// Reads every record back from the JSONL file.
     pub fn read<T: for<'de> Deserialize<'de>>(&self) -> Result<Vec<T>> {
         read_jsonl(&self.jsonl)
     }
@@ -126,6 +190,26 @@ pub fn read_jsonl<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>> {
         })?);
     }
     Ok(out)
+}
+
+/// CSV columns of a JSON value: nested objects become columns named
+/// `outer_inner`, so that a record of two evaluation modes reads
+/// `stochastic_success_rate, …, deterministic_success_rate, …`.
+fn flatten_columns(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}_{k}")
+                };
+                flatten_columns(&key, v, out);
+            }
+        }
+        serde_json::Value::String(s) => out.push((prefix.to_string(), s.clone())),
+        other => out.push((prefix.to_string(), other.to_string())),
+    }
 }
 
 fn open_append(path: &Path) -> Result<std::fs::File> {

@@ -3,16 +3,20 @@
 //! runs it, writing metrics, checkpoints and the resolved config into a run
 //! directory, and resumes exactly where a run stopped.
 
+mod checkpoint_manifest;
 mod config;
 mod evaluation;
 mod metrics;
+mod policy;
 mod run_state;
 mod trainer;
 mod trajectory_reuse;
 
+pub use checkpoint_manifest::{verify_manifest, write_manifest, MANIFEST_FILE};
 pub use config::{ExperimentConfig, Schedule};
-pub use evaluation::{evaluate, wilson_interval, EvalRecord};
-pub use metrics::{EpisodeRecord, MetricsLog};
+pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRecord, EvalSummary};
+pub use metrics::{EpisodeRecord, MetricsLog, PlannerUsage};
+pub use policy::{load_policy, LoadedPolicy};
 pub use run_state::RunState;
 pub use trainer::{Progress, TrainObserver, Trainer};
 pub use trajectory_reuse::{reuse_transitions, TrajectoryReuse};

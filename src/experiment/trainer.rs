@@ -8,15 +8,17 @@ use std::time::Instant;
 
 use rand::SeedableRng;
 
+use super::policy::AGENT_STREAM;
 use crate::experiment::{
-    evaluate, reuse_transitions, EpisodeRecord, EvalRecord, ExperimentConfig, MetricsLog, RunState,
+    evaluate_both, reuse_transitions, verify_manifest, write_manifest, EpisodeRecord, EvalRecord,
+    ExperimentConfig, MetricsLog, PlannerUsage, RunState,
 };
 use crate::io::{recover_dir, replace_dir, write_atomic};
 use crate::rng::derive_seed;
 use crate::{Agent, AugmentedEnv, Error, Result, SeededRng, Transition};
 
-/// Seed streams derived from the run seed.
-const AGENT_STREAM: u64 = 0x0061_6765_6e74;
+/// Seed streams derived from the run seed (the agent's is shared with
+/// [`load_policy`](super::load_policy)).
 const REUSE_STREAM: u64 = 0x0072_6575_7365;
 const EVAL_STREAM: u64 = 0x6576_616c_u64;
 /// Episodes averaged in the progress figures.
@@ -135,6 +137,7 @@ impl Trainer {
             path: run_dir.join("checkpoint"),
             message: "no checkpoint to resume from".into(),
         })?;
+        verify_manifest(&ckpt)?;
         let state = RunState::load(&ckpt)?;
         let mut env = config.build_env()?;
         env.set_counters(state.counters);
@@ -303,8 +306,9 @@ impl Trainer {
         let mut success = false;
         let mut planning_time_s = 0.0;
         let mut last_progress = before.env_steps;
+        let mut updates = 0u64;
         loop {
-            let q = self.env.simulator().joint_positions();
+            let q = self.env.joint_positions();
             let action = self.agent.act(&obs, true);
             let step = self.env.step(&action)?;
             episode_return += step.undiscounted_reward;
@@ -322,18 +326,17 @@ impl Trainer {
                 if step.info.planned && !step.info.planner_failed {
                     let extra = reuse_transitions(
                         reuse,
+                        &mut self.env,
                         &obs,
                         &q,
                         &step.info.samples,
                         step.terminated,
-                        self.env.action_mapping(),
-                        self.env.router(),
                         &action[dof..],
                         &mut reuse_rng,
-                    );
+                    )?;
                     for t in extra {
                         self.agent.observe(t);
-                        self.agent.update()?;
+                        updates += self.agent.update()?.is_some() as u64;
                     }
                 }
             }
@@ -346,7 +349,7 @@ impl Trainer {
                 truncated: step.truncated,
                 duration: step.duration,
             });
-            self.agent.update()?;
+            updates += self.agent.update()?.is_some() as u64;
             obs = step.observation;
             let now = self.env.counters().env_steps;
             if now - last_progress >= 200 {
@@ -360,9 +363,10 @@ impl Trainer {
         self.state.episodes += 1;
         let after = self.env.counters();
         self.state.counters = after;
-        let actions = after.policy_interactions - before.policy_interactions;
-        let planned = after.planner_actions - before.planner_actions;
-        let straight = after.straight_line_actions - before.straight_line_actions;
+        let delta = after.since(&before);
+        let actions = delta.policy_interactions;
+        let planned = delta.planner_actions;
+        let straight = delta.straight_line_actions;
         Ok(EpisodeRecord {
             episode,
             env_steps: after.env_steps,
@@ -373,7 +377,9 @@ impl Trainer {
             success,
             planner_ratio: planned as f64 / actions.max(1) as f64,
             straight_line_ratio: straight as f64 / planned.max(1) as f64,
-            planner_failures: after.planner_failures - before.planner_failures,
+            planner_failures: delta.planner_failures,
+            planner: PlannerUsage::from_counters(&delta),
+            updates,
             planning_time_s,
             wall_time_s: wall_at_start + started.elapsed().as_secs_f64(),
         })
@@ -381,12 +387,11 @@ impl Trainer {
 
     fn evaluate_now(&mut self, observer: &mut dyn TrainObserver) -> Result<()> {
         let c = self.env.counters();
-        let mut record = evaluate(
+        let mut record = evaluate_both(
             &mut self.eval_env,
             self.agent.as_mut(),
             self.config.schedule.eval_episodes,
             derive_seed(self.state.seed, EVAL_STREAM),
-            |_, _| {},
         )?;
         record.env_steps = c.env_steps;
         record.policy_interactions = c.policy_interactions;
@@ -416,6 +421,7 @@ impl Trainer {
         std::fs::create_dir_all(&agent_dir).map_err(|e| Error::io(&agent_dir, e))?;
         self.agent.save(&agent_dir)?;
         self.state.save(&staged)?;
+        write_manifest(&staged)?;
         replace_dir(&staged, &self.run_dir.join("checkpoint"))
     }
 }

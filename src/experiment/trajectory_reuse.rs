@@ -4,9 +4,7 @@
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
-use crate::{
-    ActionMapping, ActionRouter, Error, ExecutedSample, Result, Route, SeededRng, Transition,
-};
+use crate::{AugmentedEnv, Error, ExecutedSample, Result, Route, SeededRng, Transition};
 
 /// Settings of trajectory reuse.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,34 +36,46 @@ impl TrajectoryReuse {
     }
 }
 
-/// Extra transitions from the executed samples of one planner action.
+/// Planner actions of at most this many executed steps are not reused
+/// (MoPA-RL reuses only paths of more than 3 steps).
+pub const MIN_REUSED_DURATION: usize = 4;
+
+/// Extra transitions from the executed samples of one planner action, as
+/// MoPA-RL draws them.
 ///
-/// A segment `i -> j` (`i < j`, with `i = 0` the state before the action)
+/// Only an action of `H >= MIN_REUSED_DURATION` steps is reused, with at
+/// most `min(H, max_segments)` segments drawn without replacement. A
+/// segment `i -> j` (`i < j`, with `i = 0` the state before the action)
 /// becomes the transition whose action is the displacement `q_j - q_i`
-/// mapped back by `mapping` (segments whose displacement does not fit the
-/// range, or that `router` would not send to the planner, are skipped: they
-/// are relabelled as the planner actions they could have been), whose reward is the
-/// discounted sum of the step rewards `i+1..=j`, whose duration is `j - i`
-/// and which is terminal only when `j` is the final sample of a terminated
-/// action. The full segment `0 -> H` is the original transition and is
-/// never repeated. `extra_action` is appended to relabelled actions (a gated
-/// router's gate value).
+/// mapped back by the env's action mapping (segments whose displacement
+/// does not fit the range, or that the router would not send to the
+/// planner, are skipped: they are relabelled as the planner actions they
+/// could have been), whose reward is the discounted sum of the step rewards
+/// `i+1..=j`, and which is terminal only when `j` is the final sample of a
+/// terminated action. Its duration is the number of env steps that the
+/// relabelled action takes when executed afresh from rest
+/// ([`AugmentedEnv::straight_line_duration`]), not `j - i`: a slice from
+/// the middle of a motion was travelled at speed, and labelling it `j - i`
+/// would make planner actions look cheaper than they are. The full segment
+/// `0 -> H` is the original transition and is never repeated.
+/// `extra_action` is appended to relabelled actions (a gated router's gate
+/// value).
 #[allow(clippy::too_many_arguments)]
 pub fn reuse_transitions(
     reuse: &TrajectoryReuse,
+    env: &mut AugmentedEnv,
     start_observation: &[f64],
     start_q: &[f64],
     samples: &[ExecutedSample],
     terminated: bool,
-    mapping: &ActionMapping,
-    router: &dyn ActionRouter,
     extra_action: &[f64],
     rng: &mut SeededRng,
-) -> Vec<Transition> {
+) -> Result<Vec<Transition>> {
     let h = samples.len();
-    if h < 2 || reuse.max_segments == 0 {
-        return Vec::new();
+    if h < MIN_REUSED_DURATION || reuse.max_segments == 0 {
+        return Ok(Vec::new());
     }
+    let mapping = *env.action_mapping();
     let range = mapping.action_range();
     let state = |k: usize| -> (&[f64], &[f64]) {
         if k == 0 {
@@ -77,7 +87,7 @@ pub fn reuse_transitions(
     };
     // All pairs (i, j), 0 <= i < j <= h, except (0, h).
     let n_pairs = h * (h + 1) / 2 - 1;
-    let chosen = sample(rng, n_pairs, reuse.max_segments.min(n_pairs));
+    let chosen = sample(rng, n_pairs, reuse.max_segments.min(h).min(n_pairs));
     let mut pairs = Vec::with_capacity(n_pairs);
     for i in 0..h {
         for j in (i + 1)..=h {
@@ -97,7 +107,7 @@ pub fn reuse_transitions(
         }
         let mut action = mapping.to_action(&displacement);
         action.extend_from_slice(extra_action);
-        if router.route(&action, &displacement) != Route::Plan {
+        if env.router().route(&action, &displacement) != Route::Plan {
             continue;
         }
         let mut reward = 0.0;
@@ -113,87 +123,140 @@ pub fn reuse_transitions(
             next_observation: obs_j.to_vec(),
             terminated: terminated && j == h,
             truncated: false,
-            duration: j - i,
+            duration: env.straight_line_duration(q_i, q_j)?,
         });
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::{FixedStepParameterizer, PointRobotSim, StraightLinePlanner};
+    use crate::{ActionMapping, AlwaysPlan};
     use rand::SeedableRng;
+
+    /// A point robot whose planner actions advance 0.1 per env step.
+    fn env() -> AugmentedEnv {
+        AugmentedEnv::builder(Box::new(PointRobotSim::builder().boxes(vec![]).build()))
+            .planner(Box::new(StraightLinePlanner))
+            .time_parameterizer(Box::new(FixedStepParameterizer::new(0.1)))
+            .router(Box::new(AlwaysPlan))
+            .action_mapping(ActionMapping::Linear { action_range: 1.0 })
+            .build()
+            .unwrap()
+    }
 
     fn sample_at(x: f64, r: f64) -> ExecutedSample {
         ExecutedSample {
-            joint_positions: vec![x],
+            joint_positions: vec![x, 0.0],
             observation: vec![x, 1.0],
             reward: r,
             end_effector: None,
         }
     }
 
+    fn reuse(max_segments: usize, gamma: f64) -> TrajectoryReuse {
+        TrajectoryReuse {
+            max_segments,
+            gamma,
+        }
+    }
+
     #[test]
     fn segments_are_relabelled_consistently() {
-        let samples: Vec<_> = (1..=4)
+        let samples: Vec<_> = (1..=5)
             .map(|k| sample_at(0.1 * k as f64, -(k as f64)))
             .collect();
-        let reuse = TrajectoryReuse {
-            max_segments: 100,
-            gamma: 0.5,
-        };
-        let mapping = ActionMapping::Linear { action_range: 1.0 };
         let mut rng = SeededRng::seed_from_u64(0);
+        let mut env = env();
         let t = reuse_transitions(
-            &reuse,
+            &reuse(100, 0.5),
+            &mut env,
             &[0.0, 1.0],
-            &[0.0],
+            &[0.0, 0.0],
             &samples,
             true,
-            &mapping,
-            &crate::AlwaysPlan,
             &[],
             &mut rng,
-        );
-        assert_eq!(t.len(), 4 * 5 / 2 - 1);
+        )
+        .unwrap();
+        // min(H, max_segments) = 5 of the 14 pairs.
+        assert_eq!(t.len(), 5);
         for tr in &t {
             let i = (tr.observation[0] * 10.0).round() as usize;
             let j = (tr.next_observation[0] * 10.0).round() as usize;
-            assert_eq!(tr.duration, j - i);
             assert!((tr.action[0] - 0.1 * (j - i) as f64).abs() < 1e-12);
             let expected: f64 = (i + 1..=j)
                 .enumerate()
                 .map(|(n, k)| 0.5f64.powi(n as i32) * -(k as f64))
                 .sum();
             assert!((tr.reward - expected).abs() < 1e-12);
-            assert_eq!(tr.terminated, j == 4);
-            assert!(!(i == 0 && j == 4));
+            assert_eq!(tr.terminated, j == 5);
+            assert!(!(i == 0 && j == 5));
         }
     }
 
     #[test]
-    fn at_most_max_segments_and_out_of_range_skipped() {
-        let samples: Vec<_> = (1..=10).map(|k| sample_at(0.3 * k as f64, 0.0)).collect();
-        let reuse = TrajectoryReuse {
-            max_segments: 5,
-            gamma: 0.99,
-        };
-        let mapping = ActionMapping::Linear { action_range: 1.0 };
-        let mut rng = SeededRng::seed_from_u64(1);
+    fn a_segment_is_labelled_with_its_duration_when_executed_afresh() {
+        // The robot covered 0.6 in 3 steps (0.2 per step, at speed), but a
+        // fresh planner action of 0.6 takes 6 steps of 0.1 from rest.
+        let samples: Vec<_> = (1..=4).map(|k| sample_at(0.2 * k as f64, 0.0)).collect();
+        let mut rng = SeededRng::seed_from_u64(3);
+        let mut env = env();
         let t = reuse_transitions(
-            &reuse,
+            &reuse(30, 0.99),
+            &mut env,
             &[0.0, 1.0],
-            &[0.0],
+            &[0.0, 0.0],
             &samples,
             false,
-            &mapping,
-            &crate::AlwaysPlan,
             &[],
             &mut rng,
-        );
+        )
+        .unwrap();
+        assert_eq!(t.len(), 4);
+        for tr in &t {
+            let span = tr.next_observation[0] - tr.observation[0];
+            assert_eq!(tr.duration, (span / 0.1).ceil() as usize, "{tr:?}");
+            let executed = (span / 0.2).round() as usize;
+            assert!(
+                tr.duration > executed,
+                "longer than the slice took mid-motion"
+            );
+        }
+    }
+
+    #[test]
+    fn short_actions_are_not_reused_and_out_of_range_segments_skipped() {
+        let mut env = env();
+        let mut rng = SeededRng::seed_from_u64(1);
+        let short: Vec<_> = (1..=3).map(|k| sample_at(0.1 * k as f64, 0.0)).collect();
+        let none = reuse_transitions(
+            &reuse(30, 0.99),
+            &mut env,
+            &[0.0, 1.0],
+            &[0.0, 0.0],
+            &short,
+            false,
+            &[],
+            &mut rng,
+        )
+        .unwrap();
+        assert!(none.is_empty(), "H = 3 is not reused");
+        let long: Vec<_> = (1..=10).map(|k| sample_at(0.3 * k as f64, 0.0)).collect();
+        let t = reuse_transitions(
+            &reuse(5, 0.99),
+            &mut env,
+            &[0.0, 1.0],
+            &[0.0, 0.0],
+            &long,
+            false,
+            &[],
+            &mut rng,
+        )
+        .unwrap();
         assert!(t.len() <= 5);
-        assert!(t
-            .iter()
-            .all(|tr| tr.action[0].abs() <= 1.0 && tr.duration <= 3));
+        assert!(t.iter().all(|tr| tr.action[0].abs() <= 1.0));
     }
 }

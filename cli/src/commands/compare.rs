@@ -182,7 +182,7 @@ fn read_curve(run_dir: &Path) -> Result<Vec<(f64, f64)>> {
     let evals: Vec<EvalRecord> = MetricsLog::new(run_dir, "eval").read()?;
     Ok(evals
         .iter()
-        .map(|e| (e.env_steps as f64, e.success_rate))
+        .map(|e| (e.env_steps as f64, e.stochastic.success_rate))
         .collect())
 }
 

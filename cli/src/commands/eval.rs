@@ -3,10 +3,13 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use waymaker::experiment::{evaluate, Trainer};
+use waymaker::experiment::{evaluate_both, load_policy, EvalMode};
 
-/// Evaluate a run's deterministic policy over K episodes and print the
-/// success rate with its 95 % (Wilson) confidence interval.
+/// Evaluate a run's policy from its last checkpoint over K episodes, with
+/// sampled (stochastic) and deterministic actions, and print the success
+/// rates with their 95 % (Wilson) confidence intervals. The run directory is
+/// only read, so a run that is still training can be evaluated; a damaged
+/// checkpoint is refused.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The run directory (holds `config.toml` and `checkpoint/`).
@@ -24,26 +27,31 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let mut trainer = Trainer::resume(&args.run_dir)?;
-    let mut env = trainer.config().build_env()?;
-    let record = evaluate(
-        &mut env,
-        trainer.agent_mut(),
-        args.episodes,
-        args.seed,
-        |_, _| {},
-    )?;
+    let mut policy = load_policy(&args.run_dir)?;
+    let mut env = policy.build_env()?;
+    let counters = policy.state().counters;
+    let mut record = evaluate_both(&mut env, policy.agent_mut(), args.episodes, args.seed)?;
+    // The training step of the evaluated checkpoint.
+    record.env_steps = counters.env_steps;
+    record.policy_interactions = counters.policy_interactions;
     println!("{}", serde_json::to_string(&record)?);
-    eprintln!(
-        "{}: success {:.1}% (95% CI {:.1}–{:.1}%) over {} episodes, mean return {:.2}, planner ratio {:.2}",
-        args.run_dir.display(),
-        100.0 * record.success_rate,
-        100.0 * record.success_ci_low,
-        100.0 * record.success_ci_high,
-        record.episodes,
-        record.mean_return,
-        record.planner_ratio
-    );
+    for mode in EvalMode::BOTH {
+        let s = record.mode(mode);
+        eprintln!(
+            "{} ({}): success {:.1}% (95% CI {:.1}–{:.1}%) over {} episodes, mean return {:.2}, planner ratio {:.2}",
+            args.run_dir.display(),
+            match mode {
+                EvalMode::Stochastic => "stochastic",
+                EvalMode::Deterministic => "deterministic",
+            },
+            100.0 * s.success_rate,
+            100.0 * s.success_ci_low,
+            100.0 * s.success_ci_high,
+            s.episodes,
+            s.mean_return,
+            s.planner_ratio
+        );
+    }
     if args.render {
         let out = super::render::render_run(&args.run_dir, args.seed, 8)?;
         eprintln!("rendered {}", out.display());

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use waymaker::experiment::Trainer;
+use waymaker::experiment::load_policy;
 use waymaker_rapier::render::{EpisodeFrame, EpisodeRecorder};
 use waymaker_rapier::PlanarTask;
 
@@ -32,10 +32,13 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// Renders one episode of the run in `run_dir` to `filmstrip.{png,svg}` and
-/// `episode.{png,svg}` there; returns the filmstrip PNG path.
+/// `episode.{png,svg}` there; returns the filmstrip PNG path. The policy is
+/// loaded read-only from the last (verified) checkpoint: metrics and the
+/// checkpoint are left as they are, so a run that is still training can be
+/// rendered.
 pub fn render_run(run_dir: &Path, seed: u64, frames: usize) -> Result<PathBuf> {
-    let mut trainer = Trainer::resume(run_dir)?;
-    let mut env = trainer.config().build_env()?;
+    let mut policy = load_policy(run_dir)?;
+    let mut env = policy.build_env()?;
     let Some(spec) = env
         .simulator()
         .as_any()
@@ -52,7 +55,7 @@ pub fn render_run(run_dir: &Path, seed: u64, frames: usize) -> Result<PathBuf> {
     let mut obs = env.reset(seed);
     let frame = |q: &[f64], o: &[f64]| EpisodeFrame::from_observation(dof, q, o);
     recorder.record_frame(frame(&env.simulator().joint_positions(), &obs)?);
-    let agent = trainer.agent_mut();
+    let agent = policy.agent_mut();
     loop {
         let step = env.step(&agent.act(&obs, false))?;
         if step.info.planned && !step.info.planner_failed {

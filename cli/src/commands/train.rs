@@ -3,9 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use waymaker::experiment::{EvalRecord, MetricsLog, Trainer};
+use waymaker::experiment::{EvalMode, EvalRecord, EvalSummary, MetricsLog, Trainer};
 
-use crate::plots::{save_both, Band, SuccessCurves};
+use crate::plots::{save_both, Band, LearningCurve};
 use crate::presets::{load, DEFAULT_PRESET};
 use crate::progress::BarObserver;
 
@@ -83,7 +83,8 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Draws `learning_curve.{png,svg}` from a run's evaluations.
+/// Draws `learning_curve.{png,svg}` from a run's evaluations: success of
+/// both evaluation modes with their 95 % intervals, and their mean return.
 pub fn plot_learning_curve(run_dir: &Path) -> Result<[PathBuf; 2]> {
     let evals: Vec<EvalRecord> = MetricsLog::new(run_dir, "eval").read()?;
     let label = run_dir
@@ -91,25 +92,38 @@ pub fn plot_learning_curve(run_dir: &Path) -> Result<[PathBuf; 2]> {
         .and_then(|p| p.file_name())
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
-    let band = Band {
-        label: format!("{label} (95% CI over eval episodes)"),
+    let band = |mode: EvalMode, value: fn(&EvalSummary) -> (f64, f64, f64)| Band {
+        label: format!("{label}, {}", mode_name(mode)),
         points: evals
             .iter()
             .map(|e| {
-                (
-                    e.env_steps as f64,
-                    e.success_rate,
-                    e.success_ci_low,
-                    e.success_ci_high,
-                )
+                let (v, lo, hi) = value(e.mode(mode));
+                (e.env_steps as f64, v, lo, hi)
             })
             .collect(),
     };
+    let success: Vec<Band> = EvalMode::BOTH
+        .iter()
+        .map(|&m| band(m, |s| (s.success_rate, s.success_ci_low, s.success_ci_high)))
+        .collect();
+    let returns: Vec<Band> = EvalMode::BOTH
+        .iter()
+        .map(|&m| band(m, |s| (s.mean_return, s.mean_return, s.mean_return)))
+        .collect();
     save_both(
         &run_dir.join("learning_curve"),
-        &SuccessCurves {
-            title: "evaluation success rate",
-            bands: &[band],
+        &LearningCurve {
+            title: "evaluation success rate (95% CI over eval episodes)",
+            success: &success,
+            returns: &returns,
         },
     )
+}
+
+/// How a mode is named in legends.
+fn mode_name(mode: EvalMode) -> &'static str {
+    match mode {
+        EvalMode::Stochastic => "stochastic",
+        EvalMode::Deterministic => "deterministic",
+    }
 }

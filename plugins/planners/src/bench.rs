@@ -225,7 +225,7 @@ fn run_scene(
         scene.motion_resolution,
     );
     let budget = PlanningBudget {
-        time_limit_s: scene.time_limit_s,
+        time_limit_s: Some(scene.time_limit_s),
         max_iterations: None,
     };
     let mut roadmap = None;
@@ -233,7 +233,7 @@ fn run_scene(
         let mut rng = SeededRng::seed_from_u64(derive_seed(seed, u64::MAX));
         counter.take();
         let build = PlanningBudget {
-            time_limit_s: ROADMAP_BUILD_LIMIT_S,
+            time_limit_s: Some(ROADMAP_BUILD_LIMIT_S),
             max_iterations: None,
         };
         let report = prm.grow_to(&validator, *milestones, &build, &mut rng);

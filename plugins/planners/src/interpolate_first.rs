@@ -81,10 +81,7 @@ impl Planner for InterpolateFirst {
         if let Some(path) = straight_line_if_valid(problem) {
             return PlannerOutcome::solved(path, stats(true));
         }
-        let remaining = PlanningBudget {
-            time_limit_s: (budget.time_limit_s - clock.elapsed_s()).max(0.0),
-            max_iterations: budget.max_iterations,
-        };
+        let remaining = budget.remaining_after(clock.elapsed_s());
         let mut outcome = self.inner.plan(problem, &remaining, rng);
         outcome.stats.time_s = clock.elapsed_s();
         outcome

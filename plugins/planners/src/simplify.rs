@@ -146,7 +146,7 @@ impl PathSimplifier {
         rng: &mut SeededRng,
     ) -> JointPath {
         let budget = PlanningBudget {
-            time_limit_s: self.config.time_limit_s,
+            time_limit_s: Some(self.config.time_limit_s),
             max_iterations: None,
         };
         let clock = BudgetClock::start(&budget);

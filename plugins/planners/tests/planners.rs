@@ -67,7 +67,7 @@ proptest! {
             for (k, q) in scene.queries.iter().enumerate() {
                 let problem = PlanningProblem { start: &q.start, goal: &q.goal, validator: &validator };
                 let mut rng = SeededRng::seed_from_u64(seed ^ k as u64);
-                let outcome = planner.plan(&problem, &PlanningBudget { time_limit_s: 2.0, max_iterations: None }, &mut rng);
+                let outcome = planner.plan(&problem, &PlanningBudget { time_limit_s: Some(2.0), max_iterations: None }, &mut rng);
                 prop_assert!(outcome.status.is_success(), "{} failed on {} query {k}: {:?}", planner.name(), scene.name, outcome.status);
                 let path = outcome.path.unwrap();
                 prop_assert!(is_solution(&path, &q.start, &q.goal, &validator), "{} path invalid", planner.name());
@@ -110,7 +110,7 @@ fn seeded_runs_are_reproducible() {
     let scene = random_scene(7, 6, 6, 3);
     let validator = scene.motion_validator();
     let budget = PlanningBudget {
-        time_limit_s: 60.0,
+        time_limit_s: Some(60.0),
         max_iterations: Some(200_000),
     };
     for make in [0, 1, 2] {
@@ -196,7 +196,7 @@ fn an_unreachable_goal_times_out() {
     for mut planner in planners() {
         let mut rng = SeededRng::seed_from_u64(0);
         let budget = PlanningBudget {
-            time_limit_s: 0.05,
+            time_limit_s: Some(0.05),
             max_iterations: None,
         };
         let o = planner.plan(&problem, &budget, &mut rng);
@@ -311,7 +311,7 @@ fn prm_expansion_bridges_components_and_persists() {
             validator: &validator,
         };
         let budget = PlanningBudget {
-            time_limit_s: 5.0,
+            time_limit_s: Some(5.0),
             max_iterations: None,
         };
         let first = prm.plan(&problem, &budget, &mut rng);

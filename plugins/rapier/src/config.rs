@@ -78,6 +78,11 @@ pub struct CommonTaskConfig {
     /// Clearance demanded by the planner's checker (m; negative tolerates
     /// penetration).
     pub planner_safety_margin: f64,
+    /// Penetration (m) the physics can leave the arm in, against an
+    /// obstacle or itself, while it is pressed there by its motors: a
+    /// planner action from such a state first escapes it (the contact-
+    /// tolerant checker allows this much).
+    pub contact_tolerance: f64,
     /// Physics settings.
     pub physics: PhysicsSettings,
 }
@@ -93,9 +98,10 @@ impl Default for CommonTaskConfig {
             initial_clearance: 0.005,
             horizon: 400,
             terminate_on_success: true,
-            max_velocity: 2.0,
-            max_acceleration: 20.0,
+            max_velocity: 2.5,
+            max_acceleration: 40.0,
             planner_safety_margin: -0.002,
+            contact_tolerance: 0.01,
             physics: PhysicsSettings::default(),
         }
     }
@@ -141,6 +147,7 @@ impl CommonTaskConfig {
         let checks = [
             ("initial_noise", self.initial_noise, true),
             ("initial_clearance", self.initial_clearance, true),
+            ("contact_tolerance", self.contact_tolerance, true),
             ("max_velocity", self.max_velocity, false),
             ("max_acceleration", self.max_acceleration, false),
         ];
@@ -165,6 +172,17 @@ impl CommonTaskConfig {
         }
         if self.horizon == 0 {
             return Err(Error::config(CONFIG_FILE, "horizon", "expected >= 1"));
+        }
+        if self.contact_tolerance > arm.link_radius {
+            return Err(Error::config(
+                CONFIG_FILE,
+                "contact_tolerance",
+                format!(
+                    "is {}; expected at most the link radius ({}): deeper, the link's centre \
+                     line would be inside the obstacle",
+                    self.contact_tolerance, arm.link_radius
+                ),
+            ));
         }
         self.physics.validate(CONFIG_FILE)?;
         if self.max_velocity >= self.physics.reference_velocity_limit {
@@ -192,6 +210,7 @@ impl CommonTaskConfig {
             max_velocity: self.max_velocity,
             max_acceleration: self.max_acceleration,
             planner_safety_margin: self.planner_safety_margin,
+            contact_tolerance: self.contact_tolerance,
             physics: self.physics.clone(),
             objective,
         })
@@ -232,6 +251,9 @@ macro_rules! task_config {
             /// Clearance demanded by the planner's checker (m; negative
             /// tolerates penetration).
             pub planner_safety_margin: f64,
+            /// Penetration (m) the physics can leave a pressed arm in; a
+            /// planner action from there escapes it first.
+            pub contact_tolerance: f64,
             /// Physics settings.
             pub physics: PhysicsSettings,
         }
@@ -252,6 +274,7 @@ macro_rules! task_config {
                     max_velocity: c.max_velocity,
                     max_acceleration: c.max_acceleration,
                     planner_safety_margin: c.planner_safety_margin,
+                    contact_tolerance: c.contact_tolerance,
                     physics: c.physics,
                 }
             }
@@ -272,6 +295,7 @@ macro_rules! task_config {
                     max_velocity: self.max_velocity,
                     max_acceleration: self.max_acceleration,
                     planner_safety_margin: self.planner_safety_margin,
+                    contact_tolerance: self.contact_tolerance,
                     physics: self.physics.clone(),
                 }
             }
@@ -296,18 +320,34 @@ task_config! {
         object_radius: f64 = 0.02,
         /// Smallest object-to-goal distance at reset (m; MoPA-RL: 0.1).
         min_object_goal_distance: f64 = 0.1,
-        /// Reward variant (`paper` or `object_to_goal`).
+        /// Reward variant: `paper` (the formula the paper prints) or
+        /// `mopa_dense` (MoPA-RL's dense variant; `object_to_goal` is
+        /// accepted for it).
         reward: PushReward = PushReward::Paper,
-        /// Weight of the goal-distance term (paper: 0.3).
-        goal_weight: f64 = 0.3,
-        /// Weight of the end-effector-to-object term (paper: 0.9).
-        object_weight: f64 = 0.9,
+        /// Weight of the goal-distance term (default: the variant's, 0.3 in
+        /// `paper`, 0.9 in `mopa_dense`).
+        goal_weight: Option<f64> = None,
+        /// Weight of the end-effector-to-object term (default: the
+        /// variant's, 0.9 in `paper`, 0.3 in `mopa_dense`).
+        object_weight: Option<f64> = None,
         /// Success bonus (paper: 150).
         success_bonus: f64 = 150.0,
     }
 }
 
 impl PusherConfig {
+    /// The goal-term weight in force (set, or the variant's default).
+    pub fn goal_weight(&self) -> f64 {
+        self.goal_weight
+            .unwrap_or_else(|| self.reward.default_weights().0)
+    }
+
+    /// The object-term weight in force (set, or the variant's default).
+    pub fn object_weight(&self) -> f64 {
+        self.object_weight
+            .unwrap_or_else(|| self.reward.default_weights().1)
+    }
+
     fn objective(&self) -> Result<Objective> {
         for (field, v) in [
             ("success_threshold", self.success_threshold),
@@ -323,8 +363,8 @@ impl PusherConfig {
         }
         for (field, v) in [
             ("min_object_goal_distance", self.min_object_goal_distance),
-            ("goal_weight", self.goal_weight),
-            ("object_weight", self.object_weight),
+            ("goal_weight", self.goal_weight()),
+            ("object_weight", self.object_weight()),
             ("success_bonus", self.success_bonus),
         ] {
             if !v.is_finite() {
@@ -339,8 +379,8 @@ impl PusherConfig {
             object_radius: self.object_radius,
             min_object_goal_distance: self.min_object_goal_distance,
             reward: self.reward,
-            goal_weight: self.goal_weight,
-            object_weight: self.object_weight,
+            goal_weight: self.goal_weight(),
+            object_weight: self.object_weight(),
             success_bonus: self.success_bonus,
         })
     }

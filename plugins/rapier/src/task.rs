@@ -9,10 +9,12 @@
 //! # Rewards and success
 //! - Reacher: `R = -1[||p_eef - p_goal|| >= success_threshold]` (0.04);
 //!   success (terminal) when the end effector is within the threshold.
-//! - Pusher: `R = -goal_weight ||p_eef - p_goal|| - object_weight ||p_eef - p_obj|| +
-//!   success_bonus 1[success]` with the paper's 0.3, 0.9 and 150;
-//!   [`PushReward::ObjectToGoal`] uses `||p_obj - p_goal||` in the first term
-//!   instead. Success (terminal) when the object centre is within
+//! - Pusher, [`PushReward::Paper`]: `R = -goal_weight ||p_eef - p_goal|| -
+//!   object_weight ||p_eef - p_obj|| + success_bonus 1[success]` with the
+//!   paper's 0.3, 0.9 and 150, as printed;
+//!   [`PushReward::MopaDense`]: `R = -goal_weight ||p_obj - p_goal|| -
+//!   object_weight ||p_eef - p_obj|| + success_bonus 1[success]` with
+//!   MoPA-RL's 0.9, 0.3 and 150. Success (terminal) when the object centre is within
 //!   `success_threshold` = 0.05 of the goal, MoPA-RL's value for its 2-D
 //!   pusher.
 //!
@@ -42,8 +44,23 @@ pub enum PushReward {
     /// The paper's `-0.3 ||p_eef - p_goal|| - 0.9 ||p_eef - p_obj|| + 150 1[success]`.
     #[default]
     Paper,
-    /// `-0.3 ||p_obj - p_goal|| - 0.9 ||p_eef - p_obj|| + 150 1[success]`.
-    ObjectToGoal,
+    /// MoPA-RL's dense variant `-0.3 ||p_eef - p_obj|| - 0.9 ||p_obj - p_goal|| +
+    /// 150 1[success]`: it rewards moving the object, which the paper's
+    /// formula does not (its goal term measures the end effector).
+    #[serde(alias = "object_to_goal")]
+    MopaDense,
+}
+
+impl PushReward {
+    /// Default `(goal_weight, object_weight)`: the weight of the term that
+    /// measures the distance to the goal, and of the end-effector-to-object
+    /// term.
+    pub fn default_weights(self) -> (f64, f64) {
+        match self {
+            PushReward::Paper => (0.3, 0.9),
+            PushReward::MopaDense => (0.9, 0.3),
+        }
+    }
 }
 
 /// What a task is about.
@@ -98,6 +115,10 @@ pub struct TaskSpec {
     /// Clearance the planner's checker demands (negative tolerates that
     /// much penetration, as MoPA-RL's −0.0015).
     pub planner_safety_margin: f64,
+    /// Penetration (m) the physics can leave a pressed arm in; the
+    /// contact-tolerant checker allows it (see
+    /// [`Simulator::contact_tolerant_checker`]).
+    pub contact_tolerance: f64,
     /// Physics.
     pub physics: PhysicsSettings,
     /// Reach or push.
@@ -130,6 +151,7 @@ pub struct PlanarTask {
     spec: TaskSpec,
     world: ArmWorld,
     planner_checker: Arc<PlanarArmChecker>,
+    contact_tolerant_checker: Arc<PlanarArmChecker>,
     initial_checker: PlanarArmChecker,
     limits: JointLimits,
     goal: [f64; 2],
@@ -146,6 +168,7 @@ impl PlanarTask {
     pub fn new(spec: TaskSpec) -> Result<Self> {
         spec.arm.validate(&spec.name)?;
         let planner_checker = Arc::new(spec.checker(spec.planner_safety_margin)?);
+        let contact_tolerant_checker = Arc::new(spec.checker(-spec.contact_tolerance)?);
         let initial_checker = spec.checker(spec.initial_clearance)?;
         let limits = spec.arm.joint_limits.clone();
         let object = match spec.objective {
@@ -168,6 +191,7 @@ impl PlanarTask {
             spec,
             world,
             planner_checker,
+            contact_tolerant_checker,
             initial_checker,
             limits,
             goal: [0.0; 2],
@@ -331,7 +355,7 @@ impl PlanarTask {
                 let success = dist(obj, self.goal) < self.spec.success_threshold;
                 let goal_term = match reward {
                     PushReward::Paper => dist(ee, self.goal),
-                    PushReward::ObjectToGoal => dist(obj, self.goal),
+                    PushReward::MopaDense => dist(obj, self.goal),
                 };
                 let r = -goal_weight * goal_term - object_weight * dist(ee, obj)
                     + if success { success_bonus } else { 0.0 };
@@ -436,6 +460,10 @@ impl Simulator for PlanarTask {
 
     fn static_validity_checker(&self) -> Arc<dyn StateValidityChecker> {
         self.planner_checker.clone()
+    }
+
+    fn contact_tolerant_checker(&self) -> Option<Arc<dyn StateValidityChecker>> {
+        Some(self.contact_tolerant_checker.clone())
     }
 
     fn end_effector(&self) -> Option<Vec<f64>> {

@@ -76,12 +76,12 @@ impl Default for PhysicsSettings {
     fn default() -> Self {
         Self {
             control_period_s: 0.04,
-            substeps: 1,
-            solver_iterations: 2,
+            substeps: 2,
+            solver_iterations: 4,
             pgs_iterations: 1,
             motor_stiffness: 100_000.0,
             motor_damping: 600.0,
-            motor_max_torque: 0.3,
+            motor_max_torque: 1.0,
             reference_velocity_limit: 3.0,
             link_density: 10.0,
             object_density: 10.0,

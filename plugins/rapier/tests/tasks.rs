@@ -111,6 +111,31 @@ fn position_control_reaches_a_commanded_target() {
 }
 
 #[test]
+fn a_direct_step_of_each_joint_reaches_its_target_in_one_env_step() {
+    // The largest direct step (eta = 0.1 rad) of each joint, from rest with
+    // the arm stretched (the most inertia about every joint), must end
+    // within 10 % of its target in one env step; the torque cap must not
+    // stop it short.
+    for joint in 0..4 {
+        for sign in [1.0, -1.0] {
+            let mut task = PlanarTask::new(open_spec()).unwrap();
+            task.reset(0);
+            let start = task.joint_positions();
+            assert!(start.iter().all(|x| x.abs() < 1e-6), "stretched: {start:?}");
+            let mut target = start.clone();
+            target[joint] += sign * 0.1;
+            task.step(&target).unwrap();
+            let q = task.joint_positions();
+            let err = (q[joint] - target[joint]).abs();
+            assert!(
+                err <= 0.01,
+                "joint {joint} ({sign:+}): ended {err} rad short of a 0.1 rad step"
+            );
+        }
+    }
+}
+
+#[test]
 fn a_planned_trajectory_is_tracked_at_the_motion_limits() {
     let mut task = PlanarTask::new(open_spec()).unwrap();
     task.reset(0);
@@ -243,16 +268,18 @@ fn push_reward(obs: &[f64], variant: PushReward, success: bool) -> f64 {
     let goal = [obs[12], obs[13]];
     let ee = [obs[14], obs[15]];
     let obj = [obs[16], obs[17]];
-    let first = match variant {
-        PushReward::Paper => dist(ee, goal),
-        PushReward::ObjectToGoal => dist(obj, goal),
-    };
-    -0.3 * first - 0.9 * dist(ee, obj) + if success { 150.0 } else { 0.0 }
+    let bonus = if success { 150.0 } else { 0.0 };
+    match variant {
+        // The paper, as printed.
+        PushReward::Paper => -0.3 * dist(ee, goal) - 0.9 * dist(ee, obj) + bonus,
+        // MoPA-RL's dense variant.
+        PushReward::MopaDense => -0.3 * dist(ee, obj) - 0.9 * dist(obj, goal) + bonus,
+    }
 }
 
 #[test]
 fn pusher_rewards_follow_the_formula() {
-    for variant in [PushReward::Paper, PushReward::ObjectToGoal] {
+    for variant in [PushReward::Paper, PushReward::MopaDense] {
         let cfg = PusherConfig {
             reward: variant,
             ..PusherConfig::default()

@@ -144,6 +144,17 @@ impl TimeParameterizer for ToppParameterizer {
         check_dt(dt)?;
         timed::sample(&self.time(path, limits)?, dt)
     }
+
+    fn straight_line_samples(
+        &mut self,
+        from: &[f64],
+        to: &[f64],
+        limits: &MotionLimits,
+        dt: f64,
+    ) -> Result<usize> {
+        check_dt(dt)?;
+        trapezoidal::straight_line_samples(from, to, limits, dt)
+    }
 }
 
 /// Trapezoidal (bang-coast-bang) profile on every straight segment, at rest
@@ -184,6 +195,17 @@ impl TimeParameterizer for TrapezoidalParameterizer {
     ) -> Result<Trajectory> {
         check_dt(dt)?;
         timed::sample(&self.time(path, limits)?, dt)
+    }
+
+    fn straight_line_samples(
+        &mut self,
+        from: &[f64],
+        to: &[f64],
+        limits: &MotionLimits,
+        dt: f64,
+    ) -> Result<usize> {
+        check_dt(dt)?;
+        trapezoidal::straight_line_samples(from, to, limits, dt)
     }
 }
 

@@ -17,6 +17,12 @@ pub trait ContinuousTrajectory {
     fn end_position(&self) -> Vec<f64>;
 }
 
+/// Samples at `dt` of a motion lasting `duration` seconds: one per started
+/// control period (at least one), the last at the end of the motion.
+pub fn sample_count(duration: f64, dt: f64) -> usize {
+    ((duration / dt) - 1e-9).ceil().max(1.0) as usize
+}
+
 /// Samples `traj` every `dt` seconds as a [`Trajectory`]: sample `k` is the
 /// state at `(k + 1) dt` (the start, `t = 0`, is not included); the last
 /// sample is the exact end position at rest, at `ceil(duration / dt) dt`.
@@ -32,7 +38,7 @@ pub fn sample(traj: &dyn ContinuousTrajectory, dt: f64) -> Result<Trajectory> {
             "trajectory duration is {duration}; expected a finite value"
         )));
     }
-    let n = ((duration / dt) - 1e-9).ceil().max(1.0) as usize;
+    let n = sample_count(duration, dt);
     let dof = traj.dof();
     let mut out = Trajectory {
         dt,

@@ -65,3 +65,26 @@ pub fn time_linear(curve: &PathCurve, limits: &MotionLimits) -> Result<TimedPath
     }
     TimedPath::new(curve.clone(), grid, b)
 }
+
+/// Samples at `dt` of the rest-to-rest trapezoid along the straight segment
+/// `from -> to`: the time-optimal motion of one segment under per-joint
+/// velocity and acceleration limits, so TOPP's answer too.
+pub fn straight_line_samples(
+    from: &[f64],
+    to: &[f64],
+    limits: &MotionLimits,
+    dt: f64,
+) -> Result<usize> {
+    limits.validate(from.len())?;
+    waymaker::Error::check_dim("straight_line_samples to", from.len(), to.len())?;
+    let length = waymaker::space::distance(from, to);
+    if length == 0.0 {
+        return Ok(1);
+    }
+    let dir: Vec<f64> = to.iter().zip(from).map(|(b, a)| (b - a) / length).collect();
+    let (v, a) = segment_limits(&dir, limits);
+    Ok(crate::timed::sample_count(
+        rest_to_rest_duration(length, v, a),
+        dt,
+    ))
+}
