@@ -170,8 +170,7 @@ impl TrainObserver for StopAfter {
 fn episodes(dir: &std::path::Path) -> Vec<EpisodeRecord> {
     let mut rows: Vec<EpisodeRecord> = MetricsLog::new(dir, "episodes").read().unwrap();
     for r in &mut rows {
-        r.wall_time_s = 0.0;
-        r.planning_time_s = 0.0;
+        r.clear_timings();
     }
     rows
 }

@@ -4,7 +4,7 @@
 //! are about as fast per radian as direct steps.
 
 use waymaker::experiment::ExperimentConfig;
-use waymaker::{AugmentedEnv, MotionValidator, PlannerStatus, Simulator, StateValidityChecker};
+use waymaker::{AugmentedEnv, MotionValidator, PlannerStatus};
 // Link the plugins so that their typetag registrations are present.
 use waymaker_planners as _;
 use waymaker_rapier as _;

@@ -22,8 +22,10 @@ struct Cli {
 enum Command {
     /// Train an agent (default: planner-augmented SAC on Pusher-4obs).
     Train(commands::train::Args),
-    /// Evaluate a run's deterministic policy.
+    /// Evaluate a run's policy (stochastic and deterministic).
     Eval(commands::eval::Args),
+    /// Summarize a run: planner use by outcome, H, updates, throughput.
+    Inspect(commands::inspect::Args),
     /// Train several configs over several seeds and plot them together.
     Compare(commands::compare::Args),
     /// Render a filmstrip of one episode of a run.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Train(a) => commands::train::run(a),
         Command::Eval(a) => commands::eval::run(a),
+        Command::Inspect(a) => commands::inspect::run(a),
         Command::Compare(a) => commands::compare::run(a),
         Command::Render(a) => commands::render::run(a),
         Command::Explore(a) => commands::explore::run(a),

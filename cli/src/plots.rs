@@ -130,6 +130,76 @@ impl Figure for LearningCurve<'_> {
     }
 }
 
+/// What `inspect` draws: the histogram of planner-action durations `H`
+/// (left) and shares over training (right).
+pub struct RunInspection<'a> {
+    /// Title (the run).
+    pub title: &'a str,
+    /// `(bin label, count)`, shortest durations first.
+    pub histogram: Vec<(String, u64)>,
+    /// Shares in `[0, 1]` against env steps.
+    pub shares: Vec<Band>,
+}
+
+impl Figure for RunInspection<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1400, 560)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(plot_err)?;
+        let areas = root.split_evenly((1, 2));
+        let n = self.histogram.len().max(1);
+        let top = self.histogram.iter().map(|h| h.1).max().unwrap_or(0).max(1) as f64;
+        let mut chart = ChartBuilder::on(&areas[0])
+            .caption(
+                format!("{}: H of planner actions", self.title),
+                ("sans-serif", 22),
+            )
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(70)
+            .build_cartesian_2d((0..n - 1).into_segmented(), 0.0..top * 1.08)
+            .map_err(plot_err)?;
+        let labels: Vec<String> = self.histogram.iter().map(|h| h.0.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n + 1)
+            .x_desc("H (env steps)")
+            .y_desc("actions")
+            .x_label_formatter(&|x| match x {
+                SegmentValue::CenterOf(i) => labels.get(*i).cloned().unwrap_or_default(),
+                _ => String::new(),
+            })
+            .light_line_style(RGBColor(0xee, 0xee, 0xee))
+            .draw()
+            .map_err(plot_err)?;
+        chart
+            .draw_series(self.histogram.iter().enumerate().map(|(i, h)| {
+                let mut bar = Rectangle::new(
+                    [
+                        (SegmentValue::Exact(i), 0.0),
+                        (SegmentValue::Exact(i + 1), h.1 as f64),
+                    ],
+                    colour(0).filled(),
+                );
+                bar.set_margin(0, 0, 6, 6);
+                bar
+            }))
+            .map_err(plot_err)?;
+        draw_bands(
+            &areas[1],
+            "over training",
+            "share",
+            Some((0.0, 1.02)),
+            &self.shares,
+        )
+    }
+}
+
 /// Draws `bands` (line with a shaded interval) on `area`; `y_range` `None`
 /// fits the data.
 fn draw_bands<DB: DrawingBackend>(
@@ -195,6 +265,13 @@ where
             .map_err(plot_err)?
             .label(band.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+        chart
+            .draw_series(
+                band.points
+                    .iter()
+                    .map(|p| Circle::new((p.0, p.1), 3, c.filled())),
+            )
+            .map_err(plot_err)?;
     }
     chart
         .configure_series_labels()

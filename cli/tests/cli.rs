@@ -79,6 +79,52 @@ fn a_short_train_run_writes_metrics_checkpoint_and_plot() {
     let last: serde_json::Value =
         serde_json::from_str(rows(&run.join("episodes.jsonl")).last().unwrap()).unwrap();
     assert!(last["env_steps"].as_u64().unwrap() >= 2000);
+    // Each episode records its planner actions by outcome and their H.
+    let header = rows(&run.join("episodes.csv"))[0].clone();
+    for col in [
+        "planner_actions",
+        "straight_line",
+        "sampling_planner",
+        "target_adjusted",
+        "failed_invalid_start",
+        "failed_invalid_goal",
+        "failed_timeout",
+        "failed_no_solution",
+        "mean_planner_duration",
+        "h_h1",
+        "h_h64_up",
+        "updates",
+        "update_time_s",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "episodes.csv lacks {col}: {header}"
+        );
+    }
+    // Both evaluation modes, each with its success interval.
+    let eval = rows(&run.join("eval.csv"));
+    for mode in ["stochastic", "deterministic"] {
+        for col in [
+            "success_rate",
+            "success_ci_low",
+            "success_ci_high",
+            "mean_return",
+            "planner_actions",
+            "mean_planner_duration",
+        ] {
+            let name = format!("{mode}_{col}");
+            assert!(
+                eval[0].split(',').any(|c| c == name),
+                "eval.csv lacks {name}: {}",
+                eval[0]
+            );
+        }
+    }
+    let cols = eval[0].split(',').count();
+    assert!(eval[1..].iter().all(|r| r.split(',').count() == cols));
+    let first: serde_json::Value = serde_json::from_str(&rows(&run.join("eval.jsonl"))[0]).unwrap();
+    assert_eq!(first["stochastic"]["episodes"], 3);
+    assert_eq!(first["deterministic"]["episodes"], 3);
 }
 
 #[test]
@@ -284,11 +330,23 @@ fn every_preset_parses_and_builds() {
         "{}",
         String::from_utf8_lossy(&check.stderr)
     );
+    assert!(listing.contains("pusher-4obs-sac-large"), "{listing}");
+    // Every file of configs/ is a preset, and every preset checks.
+    let files = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "toml")
+        })
+        .count();
     assert_eq!(
         String::from_utf8_lossy(&check.stdout)
             .matches("ok ")
             .count(),
-        6
+        files
     );
 }
 
@@ -396,7 +454,10 @@ fn explore_and_render_draw_runs() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = waymaker(&["render", "r", "--frames", "4"], dir.path());
+    let out = waymaker(
+        &["render", "r", "--frames", "4", "--out", "film"],
+        dir.path(),
+    );
     assert!(
         out.status.success(),
         "{}",
@@ -408,7 +469,8 @@ fn explore_and_render_draw_runs() {
         "episode.png",
         "episode.svg",
     ] {
-        assert!(dir.path().join("r").join(f).exists(), "{f}");
+        assert!(dir.path().join("film").join(f).exists(), "{f}");
+        assert!(!dir.path().join("r").join(f).exists(), "{f} in the run dir");
     }
 }
 
@@ -565,4 +627,54 @@ fn eval_refuses_a_corrupted_checkpoint_naming_the_file() {
     // After all that, the run is as it was and loads again.
     assert!(snapshot(&run) == run_before);
     assert!(eval().status.success());
+}
+
+#[test]
+fn inspect_summarizes_a_run_without_changing_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = train_point(dir.path());
+    let before = snapshot(&run);
+    let out = waymaker(
+        &["inspect", "run", "--block", "200", "--out", "fig"],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for key in [
+        "policy interactions",
+        "planner share of actions",
+        "failed: invalid goal",
+        "mean H of planner actions",
+        "updates per env step",
+        "env steps / s",
+        "## H of successful planner actions",
+        "## Over training",
+    ] {
+        assert!(text.contains(key), "missing {key:?} in\n{text}");
+    }
+    assert!(dir.path().join("fig.png").exists() && dir.path().join("fig.svg").exists());
+    assert_eq!(snapshot(&run), before, "inspect must not change the run");
+    // JSON: the planner counts add up to the planner actions.
+    let out = waymaker(&["inspect", "run", "--json", "--out", "fig"], dir.path());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = &v["totals"]["planner"];
+    let sum: u64 = [
+        "straight_line",
+        "sampling_planner",
+        "failed_invalid_start",
+        "failed_invalid_goal",
+        "failed_timeout",
+        "failed_no_solution",
+    ]
+    .iter()
+    .map(|k| p[k].as_u64().unwrap())
+    .sum();
+    assert_eq!(sum, p["planner_actions"].as_u64().unwrap(), "{p}");
+    // Not a run directory: a clear error.
+    let out = waymaker(&["inspect", "nowhere"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
 }

@@ -38,10 +38,32 @@ pub struct EpisodeRecord {
     /// included).
     #[serde(default)]
     pub updates: u64,
-    /// Seconds spent planning in the episode.
+    /// Seconds spent planning in the episode (part of `env_time_s`).
     pub planning_time_s: f64,
+    /// Seconds in the environment's steps: physics, planning and time
+    /// parameterization.
+    #[serde(default)]
+    pub env_time_s: f64,
+    /// Seconds choosing actions (policy forward passes).
+    #[serde(default)]
+    pub act_time_s: f64,
+    /// Seconds in the agent's gradient updates.
+    #[serde(default)]
+    pub update_time_s: f64,
     /// Wall-clock seconds since the run started (over all resumes).
     pub wall_time_s: f64,
+}
+
+impl EpisodeRecord {
+    /// Zeroes the wall-clock fields, the only ones in which two runs of the
+    /// same seed differ.
+    pub fn clear_timings(&mut self) {
+        self.wall_time_s = 0.0;
+        self.planning_time_s = 0.0;
+        self.env_time_s = 0.0;
+        self.act_time_s = 0.0;
+        self.update_time_s = 0.0;
+    }
 }
 
 /// What became of the planner actions of an episode or an evaluation: each
@@ -92,6 +114,26 @@ impl PlannerUsage {
             mean_planner_duration: c.mean_planner_duration(),
             durations: c.planner_durations,
         }
+    }
+
+    /// Adds `other`'s counts (the mean `H` weighted by solved actions).
+    pub fn add(&mut self, other: &PlannerUsage) {
+        let solved = |u: &PlannerUsage| (u.straight_line + u.sampling_planner) as f64;
+        let (a, b) = (solved(self), solved(other));
+        if a + b > 0.0 {
+            self.mean_planner_duration =
+                (self.mean_planner_duration * a + other.mean_planner_duration * b) / (a + b);
+        }
+        self.planner_actions += other.planner_actions;
+        self.straight_line += other.straight_line;
+        self.sampling_planner += other.sampling_planner;
+        self.target_adjusted += other.target_adjusted;
+        self.start_escaped += other.start_escaped;
+        self.failed_invalid_start += other.failed_invalid_start;
+        self.failed_invalid_goal += other.failed_invalid_goal;
+        self.failed_timeout += other.failed_timeout;
+        self.failed_no_solution += other.failed_no_solution;
+        self.durations.add(&other.durations);
     }
 
     /// Failed planner actions.

@@ -57,8 +57,7 @@ impl TrainObserver for StopAfter {
 
 fn strip_wall(mut rows: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
     for r in &mut rows {
-        r.wall_time_s = 0.0;
-        r.planning_time_s = 0.0;
+        r.clear_timings();
     }
     rows
 }

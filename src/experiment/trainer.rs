@@ -305,12 +305,17 @@ impl Trainer {
         let mut episode_return = 0.0;
         let mut success = false;
         let mut planning_time_s = 0.0;
+        let mut time = EpisodeTimes::default();
         let mut last_progress = before.env_steps;
         let mut updates = 0u64;
         loop {
             let q = self.env.joint_positions();
+            let clock = Instant::now();
             let action = self.agent.act(&obs, true);
+            time.act_s += clock.elapsed().as_secs_f64();
+            let clock = Instant::now();
             let step = self.env.step(&action)?;
+            time.env_s += clock.elapsed().as_secs_f64();
             episode_return += step.undiscounted_reward;
             success |= step.info.success;
             planning_time_s += step.info.planning_time_s;
@@ -336,7 +341,9 @@ impl Trainer {
                     )?;
                     for t in extra {
                         self.agent.observe(t);
+                        let clock = Instant::now();
                         updates += self.agent.update()?.is_some() as u64;
+                        time.update_s += clock.elapsed().as_secs_f64();
                     }
                 }
             }
@@ -349,7 +356,9 @@ impl Trainer {
                 truncated: step.truncated,
                 duration: step.duration,
             });
+            let clock = Instant::now();
             updates += self.agent.update()?.is_some() as u64;
+            time.update_s += clock.elapsed().as_secs_f64();
             obs = step.observation;
             let now = self.env.counters().env_steps;
             if now - last_progress >= 200 {
@@ -381,6 +390,9 @@ impl Trainer {
             planner: PlannerUsage::from_counters(&delta),
             updates,
             planning_time_s,
+            env_time_s: time.env_s,
+            act_time_s: time.act_s,
+            update_time_s: time.update_s,
             wall_time_s: wall_at_start + started.elapsed().as_secs_f64(),
         })
     }
@@ -424,6 +436,14 @@ impl Trainer {
         write_manifest(&staged)?;
         replace_dir(&staged, &self.run_dir.join("checkpoint"))
     }
+}
+
+/// Wall-clock seconds of one episode by part of the loop.
+#[derive(Default)]
+struct EpisodeTimes {
+    act_s: f64,
+    env_s: f64,
+    update_s: f64,
 }
 
 /// Appends `env_step,x,y` rows for the first `limit` env steps.

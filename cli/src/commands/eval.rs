@@ -20,7 +20,8 @@ pub struct Args {
     /// Seed of the evaluation episodes.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
-    /// Also render a filmstrip of the first episode into the run directory.
+    /// Also render a filmstrip of the first episode (stochastic policy) into
+    /// `render-<run>-<seed>` in the current directory.
     #[arg(long)]
     pub render: bool,
 }
@@ -53,7 +54,9 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     if args.render {
-        let out = super::render::render_run(&args.run_dir, args.seed, 8)?;
+        let out_dir = super::render::default_out(&args.run_dir);
+        let out =
+            super::render::render_run(&args.run_dir, args.seed, 8, EvalMode::Stochastic, &out_dir)?;
         eprintln!("rendered {}", out.display());
     }
     Ok(())

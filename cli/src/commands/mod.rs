@@ -10,6 +10,7 @@ pub mod compare;
 pub mod config;
 pub mod eval;
 pub mod explore;
+pub mod inspect;
 pub mod plan;
 pub mod render;
 pub mod scene;
@@ -23,4 +24,20 @@ pub struct UsageError(pub String);
 /// Fails with a [`UsageError`].
 pub fn usage<T>(msg: impl Into<String>) -> anyhow::Result<T> {
     Err(UsageError(msg.into()).into())
+}
+
+/// `<run name>-<seed>` from a `…/<name>/<seed>` run directory, for the
+/// default names of what `inspect` and `render` write outside it.
+pub fn run_label(dir: &std::path::Path) -> String {
+    let parts: Vec<String> = dir
+        .components()
+        .rev()
+        .take(2)
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    match parts.as_slice() {
+        [seed, name] => format!("{name}-{seed}"),
+        [one] => one.clone(),
+        _ => "run".into(),
+    }
 }

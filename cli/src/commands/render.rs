@@ -2,13 +2,14 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
-use waymaker::experiment::load_policy;
+use anyhow::{Context, Result};
+use waymaker::experiment::{load_policy, EvalMode};
 use waymaker_rapier::render::{EpisodeFrame, EpisodeRecorder};
 use waymaker_rapier::PlanarTask;
 
-/// Render one episode of a run's deterministic policy as a filmstrip, with
-/// the planner's target configurations drawn as ghost arms.
+/// Render one episode of a run's policy as a filmstrip, with the planner's
+/// target configurations drawn as ghost arms. The run directory is only
+/// read; the pictures go to `--out`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The run directory.
@@ -19,6 +20,38 @@ pub struct Args {
     /// Frames in the filmstrip.
     #[arg(long, default_value_t = 8)]
     pub frames: usize,
+    /// How the policy acts: `stochastic` (sampled, as the planner-augmented
+    /// agent is evaluated) or `deterministic`.
+    #[arg(long, value_enum, default_value_t = ModeArg::Stochastic)]
+    pub mode: ModeArg,
+    /// Directory for `filmstrip.{png,svg}` and `episode.{png,svg}`; default
+    /// `render-<run>-<seed>` in the current directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `--mode` on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Sampled actions.
+    Stochastic,
+    /// The policy's mode.
+    Deterministic,
+}
+
+impl From<ModeArg> for EvalMode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Stochastic => EvalMode::Stochastic,
+            ModeArg::Deterministic => EvalMode::Deterministic,
+        }
+    }
+}
+
+/// The default output directory for renders of `run_dir`:
+/// `render-<name>-<seed>` in the current directory.
+pub fn default_out(run_dir: &Path) -> PathBuf {
+    PathBuf::from(format!("render-{}", super::run_label(run_dir)))
 }
 
 /// Runs the command.
@@ -26,17 +59,33 @@ pub fn run(args: Args) -> Result<()> {
     if args.frames == 0 {
         return super::usage("--frames must be at least 1");
     }
-    let out = render_run(&args.run_dir, args.seed, args.frames)?;
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&args.run_dir));
+    let out = render_run(
+        &args.run_dir,
+        args.seed,
+        args.frames,
+        args.mode.into(),
+        &out_dir,
+    )?;
     eprintln!("wrote {} (and .svg, episode.png/.svg)", out.display());
     Ok(())
 }
 
-/// Renders one episode of the run in `run_dir` to `filmstrip.{png,svg}` and
-/// `episode.{png,svg}` there; returns the filmstrip PNG path. The policy is
-/// loaded read-only from the last (verified) checkpoint: metrics and the
-/// checkpoint are left as they are, so a run that is still training can be
-/// rendered.
-pub fn render_run(run_dir: &Path, seed: u64, frames: usize) -> Result<PathBuf> {
+/// Renders one episode of the run in `run_dir`, its policy acting in `mode`,
+/// to `filmstrip.{png,svg}` and `episode.{png,svg}` in `out_dir`; returns
+/// the filmstrip PNG path. The policy is loaded read-only from the last
+/// (verified) checkpoint and nothing is written into the run directory, so a
+/// run that is still training can be rendered.
+pub fn render_run(
+    run_dir: &Path,
+    seed: u64,
+    frames: usize,
+    mode: EvalMode,
+    out_dir: &Path,
+) -> Result<PathBuf> {
     let mut policy = load_policy(run_dir)?;
     let mut env = policy.build_env()?;
     let Some(spec) = env
@@ -57,7 +106,7 @@ pub fn render_run(run_dir: &Path, seed: u64, frames: usize) -> Result<PathBuf> {
     recorder.record_frame(frame(&env.simulator().joint_positions(), &obs)?);
     let agent = policy.agent_mut();
     loop {
-        let step = env.step(&agent.act(&obs, false))?;
+        let step = env.step(&agent.act(&obs, mode == EvalMode::Stochastic))?;
         if step.info.planned && !step.info.planner_failed {
             if let Some(target) = &step.info.target {
                 recorder.add_target(target.clone());
@@ -78,10 +127,11 @@ pub fn render_run(run_dir: &Path, seed: u64, frames: usize) -> Result<PathBuf> {
             break;
         }
     }
-    let png = run_dir.join("filmstrip.png");
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let png = out_dir.join("filmstrip.png");
     recorder.render_filmstrip(&png, frames)?;
-    recorder.render_filmstrip(&run_dir.join("filmstrip.svg"), frames)?;
-    recorder.render(&run_dir.join("episode.png"))?;
-    recorder.render(&run_dir.join("episode.svg"))?;
+    recorder.render_filmstrip(&out_dir.join("filmstrip.svg"), frames)?;
+    recorder.render(&out_dir.join("episode.png"))?;
+    recorder.render(&out_dir.join("episode.svg"))?;
     Ok(png)
 }

@@ -618,3 +618,41 @@ proptest! {
         prop_assert!(rv.max(ra) > 0.99);
     }
 }
+
+/// The closed-form sample count of one straight segment (what trajectory
+/// reuse asks for every relabelled segment) agrees with parameterizing the
+/// segment and counting, for TOPP and the trapezoid.
+#[test]
+fn straight_line_samples_agree_with_parameterizing_the_segment() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = waymaker::SeededRng::seed_from_u64(11);
+    let limits = waymaker::MotionLimits {
+        velocity: vec![2.5, 2.0, 3.0, 2.5],
+        acceleration: vec![40.0, 30.0, 50.0, 40.0],
+        jerk: None,
+    };
+    for config in ["type = \"topp\"", "type = \"trapezoidal\""] {
+        let cfg: Box<dyn waymaker::TimeParameterizerConfig> = toml::from_str(config).unwrap();
+        let mut p = cfg.build().unwrap();
+        for _ in 0..200 {
+            let from: Vec<f64> = (0..4).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let to: Vec<f64> = from
+                .iter()
+                .map(|x| x + rng.random_range(-1.0..1.0))
+                .collect();
+            let counted = p
+                .parameterize(
+                    &waymaker::JointPath::new(vec![from.clone(), to.clone()]),
+                    &limits,
+                    0.04,
+                )
+                .unwrap()
+                .len();
+            let closed = p.straight_line_samples(&from, &to, &limits, 0.04).unwrap();
+            assert!(
+                closed.abs_diff(counted) <= 1,
+                "{config}: closed form {closed}, parameterized {counted}"
+            );
+        }
+    }
+}
