@@ -210,11 +210,16 @@ fn print_tables(
         all.updates_per_env_step()
     );
     println!("| wall-clock | {:.0} s |", wall_s);
+    let recorded = all.env_time_s + all.act_time_s + all.update_time_s > 0.0;
     let part = |x: f64| {
-        format!(
-            "{x:.1} s ({})",
-            pct(if wall_s > 0.0 { x / wall_s } else { 0.0 })
-        )
+        if recorded {
+            format!(
+                "{x:.1} s ({})",
+                pct(if wall_s > 0.0 { x / wall_s } else { 0.0 })
+            )
+        } else {
+            "not recorded (the episodes predate the timing fields)".to_string()
+        }
     };
     println!("| time in updates | {} |", part(all.update_time_s));
     println!(
