@@ -419,7 +419,7 @@ impl AugmentedEnv {
     /// a valid goal near the target, the straight line, and only when that
     /// is blocked the planner.
     fn plan_path(&mut self, q: &[f64], target: &[f64], query: &mut PlannerQuery) -> PathResult {
-        let limits = self.sim.joint_limits().clone();
+        let limits = self.sim.joint_limits();
         let checker = self.validator.state_checker();
         let mut start = q.to_vec();
         if !checker.is_valid(q) {
@@ -430,7 +430,7 @@ impl AugmentedEnv {
                 (Some(tolerant), d) if d > 0.0 => start_escape::escape_start(
                     checker,
                     tolerant,
-                    &limits,
+                    limits,
                     q,
                     target,
                     d,
@@ -448,7 +448,7 @@ impl AugmentedEnv {
         }
         let (goal, tried) = self.settings.invalid_target.valid_goal(
             checker,
-            &limits,
+            limits,
             &start,
             target,
             &mut self.planner_rng,
