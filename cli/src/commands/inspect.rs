@@ -211,12 +211,15 @@ fn print_tables(
     );
     println!("| wall-clock | {:.0} s |", wall_s);
     let recorded = all.env_time_s + all.act_time_s + all.update_time_s > 0.0;
+    let seconds = |x: f64| {
+        format!(
+            "{x:.1} s ({})",
+            pct(if wall_s > 0.0 { x / wall_s } else { 0.0 })
+        )
+    };
     let part = |x: f64| {
         if recorded {
-            format!(
-                "{x:.1} s ({})",
-                pct(if wall_s > 0.0 { x / wall_s } else { 0.0 })
-            )
+            seconds(x)
         } else {
             "not recorded (the episodes predate the timing fields)".to_string()
         }
@@ -228,7 +231,7 @@ fn print_tables(
     );
     println!(
         "| of which planning and timing | {} |",
-        part(all.planning_time_s)
+        seconds(all.planning_time_s)
     );
     println!("| time choosing actions | {} |", part(all.act_time_s));
     println!("| env steps / s | {steps_per_s:.1} |");
