@@ -80,6 +80,14 @@ pub trait Simulator: Send {
     fn end_effector(&self) -> Option<Vec<f64>> {
         None
     }
+    /// Named measurements of the current state that say how far the task
+    /// is from solved (e.g. `("object_goal_distance", 0.12)`), the same
+    /// names every call. Training and evaluation record them at the start
+    /// and the end of every episode, so a run that does not succeed still
+    /// shows where its episodes end. Empty by default.
+    fn task_metrics(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
     /// The concrete simulator, for tools that know it (renderers); `None`
     /// when the simulator does not offer itself.
     fn as_any(&self) -> Option<&dyn std::any::Any> {

@@ -313,6 +313,9 @@ impl Simulator for PointRobotSim {
     fn end_effector(&self) -> Option<Vec<f64>> {
         Some(self.q.clone())
     }
+    fn task_metrics(&self) -> Vec<(&'static str, f64)> {
+        vec![("goal_distance", distance(&self.q, &self.episode_goal))]
+    }
 }
 
 /// Returns the straight line when it is valid, `NoSolution` otherwise.

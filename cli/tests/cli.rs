@@ -653,6 +653,9 @@ fn inspect_summarizes_a_run_without_changing_it() {
         "env steps / s",
         "## H of successful planner actions",
         "## Over training",
+        "| updates / env step | env steps / s |",
+        "## Where training episodes end",
+        "| goal_distance |",
     ] {
         assert!(text.contains(key), "missing {key:?} in\n{text}");
     }

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::PlannerUsage;
+use crate::experiment::{task_metrics_of, PlannerUsage, TaskMetrics};
 use crate::rng::derive_seed;
 use crate::{Agent, AugmentedEnv, Result};
 
@@ -48,6 +48,12 @@ pub struct EvalSummary {
     /// Planner actions by outcome, over all episodes.
     #[serde(flatten)]
     pub planner: PlannerUsage,
+    /// Mean over the episodes of the task metrics after the reset.
+    #[serde(default)]
+    pub mean_task_at_start: TaskMetrics,
+    /// Mean over the episodes of the task metrics in the last state.
+    #[serde(default)]
+    pub mean_task_at_end: TaskMetrics,
 }
 
 /// The result of one evaluation during training: both modes on the same
@@ -110,8 +116,10 @@ pub fn evaluate(
     let mut total_steps = 0u64;
     let (mut actions, mut planned) = (0u64, 0u64);
     let before = env.counters();
+    let (mut at_start, mut at_end) = (TaskMetrics::new(), TaskMetrics::new());
     for ep in 0..episodes {
         let mut obs = env.reset(derive_seed(seed, 0x6576_616c_0000 + ep as u64));
+        add_metrics(&mut at_start, env.simulator());
         let mut success = false;
         loop {
             let action = agent.act(&obs, mode.explore());
@@ -128,9 +136,13 @@ pub fn evaluate(
             }
         }
         successes += success as usize;
+        add_metrics(&mut at_end, env.simulator());
     }
     let (lo, hi) = wilson_interval(successes, episodes);
     let n = episodes.max(1) as f64;
+    for value in at_start.values_mut().chain(at_end.values_mut()) {
+        *value /= n;
+    }
     Ok(EvalSummary {
         episodes,
         success_rate: successes as f64 / n,
@@ -144,7 +156,16 @@ pub fn evaluate(
             planned as f64 / actions as f64
         },
         planner: PlannerUsage::from_counters(&env.counters().since(&before)),
+        mean_task_at_start: at_start,
+        mean_task_at_end: at_end,
     })
+}
+
+/// Adds `sim`'s task metrics to the running sums in `sums`.
+fn add_metrics(sums: &mut TaskMetrics, sim: &dyn crate::Simulator) {
+    for (name, value) in task_metrics_of(sim) {
+        *sums.entry(name).or_insert(0.0) += value;
+    }
 }
 
 /// Evaluates both modes on the same episodes (see [`evaluate`]).

@@ -1,5 +1,6 @@
 //! Per-episode and per-evaluation metrics, as CSV and JSONL side by side.
 
+use std::collections::BTreeMap;
 use std::fs::OpenOptions;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -7,6 +8,19 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::{Error, Result};
+
+/// Named task measurements of one state, by name (see
+/// [`Simulator::task_metrics`](crate::Simulator::task_metrics)).
+pub type TaskMetrics = BTreeMap<String, f64>;
+
+/// [`Simulator::task_metrics`](crate::Simulator::task_metrics) of `sim`,
+/// as a record field.
+pub fn task_metrics_of(sim: &dyn crate::Simulator) -> TaskMetrics {
+    sim.task_metrics()
+        .into_iter()
+        .map(|(name, value)| (name.to_string(), value))
+        .collect()
+}
 
 /// One training episode.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,6 +39,14 @@ pub struct EpisodeRecord {
     pub episode_actions: u64,
     /// Whether the task was solved.
     pub success: bool,
+    /// The simulator's [`task_metrics`](crate::Simulator::task_metrics)
+    /// after the reset (CSV columns `task_at_start_<name>`).
+    #[serde(default)]
+    pub task_at_start: TaskMetrics,
+    /// The same in the episode's last state (`task_at_end_<name>`): where
+    /// an unsolved episode stopped.
+    #[serde(default)]
+    pub task_at_end: TaskMetrics,
     /// Fraction of the episode's actions routed to the planner.
     pub planner_ratio: f64,
     /// Fraction of planner actions whose straight line was free.
@@ -38,6 +60,11 @@ pub struct EpisodeRecord {
     /// included).
     #[serde(default)]
     pub updates: u64,
+    /// Mean over the episode's updates of each statistic the agent reports
+    /// (SAC: `critic_loss`, `actor_loss`, `alpha_loss`, `alpha`, `entropy`,
+    /// `q_mean`; CSV columns `agent_<name>`); empty before learning starts.
+    #[serde(default)]
+    pub agent: crate::Metrics,
     /// Seconds spent planning in the episode (part of `env_time_s`).
     pub planning_time_s: f64,
     /// Seconds in the environment's steps: physics, planning and time
@@ -188,21 +215,60 @@ impl MetricsLog {
         }
         let mut columns = Vec::new();
         flatten_columns("", &value, &mut columns);
-        let new_csv = !self.csv.exists();
-        let mut csv = open_append(&self.csv)?;
         let line = |s: String| s + "\n";
-        if new_csv {
-            let header: Vec<&str> = columns.iter().map(|(k, _)| k.as_str()).collect();
-            csv.write_all(line(header.join(",")).as_bytes())
-                .map_err(|e| Error::io(&self.csv, e))?;
-        }
-        let row: Vec<&str> = columns.iter().map(|(_, v)| v.as_str()).collect();
+        let header = self.csv_header(&columns)?;
+        let row: Vec<&str> = header
+            .iter()
+            .map(|h| {
+                columns
+                    .iter()
+                    .find(|(k, _)| k == h)
+                    .map_or("", |(_, v)| v.as_str())
+            })
+            .collect();
+        let mut csv = open_append(&self.csv)?;
         csv.write_all(line(row.join(",")).as_bytes())
             .map_err(|e| Error::io(&self.csv, e))?;
         let mut jsonl = open_append(&self.jsonl)?;
         jsonl
             .write_all(line(value.to_string()).as_bytes())
             .map_err(|e| Error::io(&self.jsonl, e))
+    }
+
+    /// The CSV columns, once `columns` are written: a new file gets their
+    /// header; a record with a column the header lacks (an agent's
+    /// statistics appear once it learns) widens the header, and earlier rows
+    /// get empty cells there. A column a record lacks is left empty.
+    fn csv_header(&self, columns: &[(String, String)]) -> Result<Vec<String>> {
+        let text = match std::fs::read_to_string(&self.csv) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(Error::io(&self.csv, e)),
+        };
+        let mut lines = text.lines();
+        let mut header: Vec<String> = match lines.next() {
+            Some(h) if !h.is_empty() => h.split(',').map(str::to_string).collect(),
+            _ => Vec::new(),
+        };
+        let old_width = header.len();
+        for (k, _) in columns {
+            if !header.contains(k) {
+                header.push(k.clone());
+            }
+        }
+        if header.len() != old_width {
+            let pad = ",".repeat(header.len() - old_width);
+            let mut rewritten = header.join(",") + "\n";
+            for row in lines {
+                rewritten.push_str(row);
+                if old_width > 0 {
+                    rewritten.push_str(&pad);
+                }
+                rewritten.push('\n');
+            }
+            crate::io::write_atomic(&self.csv, rewritten.as_bytes())?;
+        }
+        Ok(header)
     }
 
     /// Reads every record back from the JSONL file.

@@ -15,7 +15,7 @@ mod trajectory_reuse;
 pub use checkpoint_manifest::{verify_manifest, write_manifest, MANIFEST_FILE};
 pub use config::{ExperimentConfig, Schedule};
 pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRecord, EvalSummary};
-pub use metrics::{EpisodeRecord, MetricsLog, PlannerUsage};
+pub use metrics::{task_metrics_of, EpisodeRecord, MetricsLog, PlannerUsage, TaskMetrics};
 pub use policy::{load_policy, LoadedPolicy};
 pub use run_state::RunState;
 pub use trainer::{Progress, TrainObserver, Trainer};

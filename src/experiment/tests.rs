@@ -163,3 +163,69 @@ fn a_run_without_planner_needs_a_never_plan_router() {
     let err = ExperimentConfig::from_toml_str(&text, "bad.toml").unwrap_err();
     assert!(err.to_string().contains("planner"), "{err}");
 }
+
+#[test]
+fn episodes_and_evaluations_record_where_the_task_stood_at_start_and_end() {
+    let dir = tempfile::tempdir().unwrap();
+    Trainer::new(config(), 3, dir.path())
+        .unwrap()
+        .run(&mut ())
+        .unwrap();
+    let rows: Vec<EpisodeRecord> = MetricsLog::new(dir.path(), "episodes").read().unwrap();
+    // The point robot's goal tolerance is 0.05 and its resets put the goal
+    // more than twice that away.
+    for r in &rows {
+        let start = r.task_at_start["goal_distance"];
+        let end = r.task_at_end["goal_distance"];
+        assert!(
+            start > 0.1,
+            "episode {}: starts {start} from the goal",
+            r.episode
+        );
+        assert_eq!(
+            r.success,
+            end <= 0.05,
+            "episode {}: ends {end} from the goal",
+            r.episode
+        );
+    }
+    let csv = std::fs::read_to_string(dir.path().join("episodes.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("task_at_start_goal_distance"), "{header}");
+    assert!(header.contains("task_at_end_goal_distance"), "{header}");
+    let evals: Vec<EvalRecord> = MetricsLog::new(dir.path(), "eval").read().unwrap();
+    for e in &evals {
+        for mode in EvalMode::BOTH {
+            let s = e.mode(mode);
+            let start = s.mean_task_at_start["goal_distance"];
+            let end = s.mean_task_at_end["goal_distance"];
+            assert!(start > 0.1 && end.is_finite(), "{start} {end}");
+            if s.success_rate == 1.0 {
+                assert!(
+                    end <= 0.05,
+                    "all episodes succeeded but the mean ends {end} away"
+                );
+            }
+        }
+    }
+    let csv = std::fs::read_to_string(dir.path().join("eval.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .contains("stochastic_mean_task_at_end_goal_distance"));
+}
+
+#[test]
+fn a_record_with_new_columns_widens_the_csv_and_keeps_earlier_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = MetricsLog::new(dir.path(), "rows");
+    log.append(&serde_json::json!({"a": 1, "m": {}})).unwrap();
+    log.append(&serde_json::json!({"a": 2, "m": {"x": 0.5}}))
+        .unwrap();
+    log.append(&serde_json::json!({"a": 3, "m": {}})).unwrap();
+    let csv = std::fs::read_to_string(log.csv_path()).unwrap();
+    assert_eq!(csv, "a,m_x\n1,\n2,0.5\n3,\n");
+    let rows: Vec<serde_json::Value> = log.read().unwrap();
+    assert_eq!(rows.len(), 3);
+}

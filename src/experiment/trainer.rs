@@ -10,8 +10,8 @@ use rand::SeedableRng;
 
 use super::policy::AGENT_STREAM;
 use crate::experiment::{
-    evaluate_both, reuse_transitions, verify_manifest, write_manifest, EpisodeRecord, EvalRecord,
-    ExperimentConfig, MetricsLog, PlannerUsage, RunState,
+    evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, write_manifest,
+    EpisodeRecord, EvalRecord, ExperimentConfig, MetricsLog, PlannerUsage, RunState,
 };
 use crate::io::{recover_dir, replace_dir, write_atomic};
 use crate::rng::derive_seed;
@@ -301,6 +301,7 @@ impl Trainer {
         let mut reuse_rng = SeededRng::seed_from_u64(derive_seed(seed, REUSE_STREAM));
         let before = self.env.counters();
         let mut obs = self.env.reset(seed);
+        let task_at_start = task_metrics_of(self.env.simulator());
         let dof = self.env.simulator().dof();
         let mut episode_return = 0.0;
         let mut success = false;
@@ -308,6 +309,7 @@ impl Trainer {
         let mut time = EpisodeTimes::default();
         let mut last_progress = before.env_steps;
         let mut updates = 0u64;
+        let mut stats = UpdateStats::default();
         loop {
             let q = self.env.joint_positions();
             let clock = Instant::now();
@@ -342,7 +344,7 @@ impl Trainer {
                     for t in extra {
                         self.agent.observe(t);
                         let clock = Instant::now();
-                        updates += self.agent.update()?.is_some() as u64;
+                        updates += stats.add(self.agent.update()?);
                         time.update_s += clock.elapsed().as_secs_f64();
                     }
                 }
@@ -357,7 +359,7 @@ impl Trainer {
                 duration: step.duration,
             });
             let clock = Instant::now();
-            updates += self.agent.update()?.is_some() as u64;
+            updates += stats.add(self.agent.update()?);
             time.update_s += clock.elapsed().as_secs_f64();
             obs = step.observation;
             let now = self.env.counters().env_steps;
@@ -384,11 +386,14 @@ impl Trainer {
             episode_env_steps: after.env_steps - before.env_steps,
             episode_actions: actions,
             success,
+            task_at_start,
+            task_at_end: task_metrics_of(self.env.simulator()),
             planner_ratio: planned as f64 / actions.max(1) as f64,
             straight_line_ratio: straight as f64 / planned.max(1) as f64,
             planner_failures: delta.planner_failures,
             planner: PlannerUsage::from_counters(&delta),
             updates,
+            agent: stats.means(),
             planning_time_s,
             env_time_s: time.env_s,
             act_time_s: time.act_s,
@@ -507,4 +512,29 @@ fn truncate_trace(path: &Path, rows: u64) -> Result<()> {
         write_atomic(path, kept.as_bytes())?;
     }
     Ok(())
+}
+
+/// Running sums of the statistics an agent's updates report.
+#[derive(Default)]
+struct UpdateStats {
+    sums: crate::Metrics,
+    count: u64,
+}
+
+impl UpdateStats {
+    /// Adds one update's statistics; returns 1 when an update happened.
+    fn add(&mut self, stats: Option<crate::Metrics>) -> u64 {
+        let Some(stats) = stats else { return 0 };
+        for (name, value) in stats {
+            *self.sums.entry(name).or_insert(0.0) += value;
+        }
+        self.count += 1;
+        1
+    }
+
+    /// The mean of each statistic.
+    fn means(self) -> crate::Metrics {
+        let n = self.count.max(1) as f64;
+        self.sums.into_iter().map(|(k, v)| (k, v / n)).collect()
+    }
 }

@@ -52,6 +52,10 @@ pub fn run(args: Args) -> Result<()> {
             s.mean_return,
             s.planner_ratio
         );
+        for (name, end) in &s.mean_task_at_end {
+            let start = s.mean_task_at_start.get(name).copied().unwrap_or(f64::NAN);
+            eprintln!("    mean {name}: {start:.3} after the reset, {end:.3} at the end");
+        }
     }
     if args.render {
         let out_dir = super::render::default_out(&args.run_dir);

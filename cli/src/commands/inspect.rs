@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use waymaker::counters::DurationHistogram;
-use waymaker::experiment::{EpisodeRecord, EvalMode, EvalRecord, MetricsLog, PlannerUsage};
+use waymaker::experiment::{
+    EpisodeRecord, EvalMode, EvalRecord, MetricsLog, PlannerUsage, TaskMetrics,
+};
 
 use crate::plots::{human_steps, save_both, Band, RunInspection};
 
@@ -43,6 +45,11 @@ struct Totals {
     env_time_s: f64,
     act_time_s: f64,
     update_time_s: f64,
+    /// Wall-clock time of the run at the end of the last episode added.
+    wall_time_s: f64,
+    /// Sums over the episodes, by task metric.
+    task_at_start: TaskMetrics,
+    task_at_end: TaskMetrics,
 }
 
 impl Totals {
@@ -56,7 +63,23 @@ impl Totals {
         self.env_time_s += e.env_time_s;
         self.act_time_s += e.act_time_s;
         self.update_time_s += e.update_time_s;
+        self.wall_time_s = self.wall_time_s.max(e.wall_time_s);
         self.planner.add(&e.planner);
+        for (sums, values) in [
+            (&mut self.task_at_start, &e.task_at_start),
+            (&mut self.task_at_end, &e.task_at_end),
+        ] {
+            for (name, v) in values {
+                *sums.entry(name.clone()).or_insert(0.0) += v;
+            }
+        }
+    }
+
+    /// Mean of a task metric over the episodes, after the reset and at the end.
+    fn task_means(&self, name: &str) -> (f64, f64) {
+        let n = self.episodes.max(1) as f64;
+        let mean = |m: &TaskMetrics| m.get(name).map_or(f64::NAN, |v| v / n);
+        (mean(&self.task_at_start), mean(&self.task_at_end))
     }
 
     fn share(n: u64, d: u64) -> f64 {
@@ -264,11 +287,14 @@ fn print_tables(
         "\n## Over training (blocks of {} env steps)\n",
         human_steps(block as f64)
     );
-    println!("| env steps | episodes | success | planner share | failures | straight line | mean H | updates / env step |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| env steps | episodes | success | planner share | failures | straight line | mean H | updates / env step | env steps / s |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut wall_before = 0.0;
     for (b, t) in blocks {
+        let wall = t.wall_time_s - wall_before;
+        wall_before = t.wall_time_s;
         println!(
-            "| {}–{} | {} | {} | {} | {} | {} | {:.2} | {:.3} |",
+            "| {}–{} | {} | {} | {} | {} | {} | {:.2} | {:.3} | {:.1} |",
             human_steps((b * block) as f64),
             human_steps(((b + 1) * block) as f64),
             t.episodes,
@@ -280,7 +306,43 @@ fn print_tables(
                 t.planner.planner_actions
             )),
             t.planner.mean_planner_duration,
-            t.updates_per_env_step()
+            t.updates_per_env_step(),
+            if wall > 0.0 {
+                t.env_steps as f64 / wall
+            } else {
+                0.0
+            }
+        );
+    }
+    let names: Vec<&String> = all.task_at_end.keys().collect();
+    if names.is_empty() {
+        return;
+    }
+    println!(
+        "\n## Where training episodes end (mean task metrics: after the reset → at the end)\n"
+    );
+    println!(
+        "| env steps | {} |\n|---|{}",
+        names
+            .iter()
+            .map(|n| n.as_str())
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(names.len())
+    );
+    for (b, t) in blocks {
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| {
+                let (start, end) = t.task_means(n);
+                format!("{start:.3} → {end:.3}")
+            })
+            .collect();
+        println!(
+            "| {}–{} | {} |",
+            human_steps((b * block) as f64),
+            human_steps(((b + 1) * block) as f64),
+            cells.join(" | ")
         );
     }
 }

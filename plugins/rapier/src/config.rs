@@ -320,15 +320,17 @@ task_config! {
         object_radius: f64 = 0.02,
         /// Smallest object-to-goal distance at reset (m; MoPA-RL: 0.1).
         min_object_goal_distance: f64 = 0.1,
-        /// Reward variant: `paper` (the formula the paper prints) or
+        /// Reward variant: `paper` (the formula the paper prints),
         /// `mopa_dense` (MoPA-RL's dense variant; `object_to_goal` is
-        /// accepted for it).
+        /// accepted for it) or `mopa_gated` (MoPA-RL's current reward,
+        /// paid only within 0.1 m).
         reward: PushReward = PushReward::Paper,
         /// Weight of the goal-distance term (default: the variant's, 0.3 in
-        /// `paper`, 0.9 in `mopa_dense`).
+        /// `paper`, 0.9 in `mopa_dense`, 0.3 in `mopa_gated`).
         goal_weight: Option<f64> = None,
         /// Weight of the end-effector-to-object term (default: the
-        /// variant's, 0.9 in `paper`, 0.3 in `mopa_dense`).
+        /// variant's, 0.9 in `paper`, 0.3 in `mopa_dense`, 0.1 in
+        /// `mopa_gated`).
         object_weight: Option<f64> = None,
         /// Success bonus (paper: 150).
         success_bonus: f64 = 150.0,

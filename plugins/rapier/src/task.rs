@@ -14,7 +14,10 @@
 //!   paper's 0.3, 0.9 and 150, as printed;
 //!   [`PushReward::MopaDense`]: `R = -goal_weight ||p_obj - p_goal|| -
 //!   object_weight ||p_eef - p_obj|| + success_bonus 1[success]` with
-//!   MoPA-RL's 0.9, 0.3 and 150. Success (terminal) when the object centre is within
+//!   MoPA-RL's 0.9, 0.3 and 150; [`PushReward::MopaGated`]: `R =
+//!   object_weight g(||p_eef - p_obj||) + goal_weight g(||p_obj - p_goal||) +
+//!   success_bonus 1[success]` with `g(d) = (1 - tanh(5 d)) 1[d < 0.1]` and
+//!   MoPA-RL's current 0.1, 0.3 and 150. Success (terminal) when the object centre is within
 //!   `success_threshold` = 0.05 of the goal, MoPA-RL's value for its 2-D
 //!   pusher.
 //!
@@ -49,6 +52,15 @@ pub enum PushReward {
     /// formula does not (its goal term measures the end effector).
     #[serde(alias = "object_to_goal")]
     MopaDense,
+    /// MoPA-RL's current 2-D pusher reward: each term is paid only within
+    /// [`PushReward::GATE_RADIUS`] and is bounded,
+    /// `object_weight (1 - tanh(5 d(eef, obj))) 1[d(eef, obj) < 0.1] +
+    /// goal_weight (1 - tanh(5 d(obj, goal))) 1[d(obj, goal) < 0.1] +
+    /// 150 1[success]`. Far from the object it is zero, so a pose that
+    /// presses against an obstacle as close to the object as it gets earns
+    /// nothing over any other: unlike a distance penalty, it has no local
+    /// optimum at the obstacle.
+    MopaGated,
 }
 
 impl PushReward {
@@ -59,6 +71,29 @@ impl PushReward {
         match self {
             PushReward::Paper => (0.3, 0.9),
             PushReward::MopaDense => (0.9, 0.3),
+            PushReward::MopaGated => (0.3, 0.1),
+        }
+    }
+
+    /// Distance (m) within which a [`PushReward::MopaGated`] term pays.
+    pub const GATE_RADIUS: f64 = 0.1;
+    /// Slope of the `tanh` of a [`PushReward::MopaGated`] term (1/m).
+    pub const GATE_SLOPE: f64 = 5.0;
+
+    /// A [`PushReward::MopaGated`] term for distance `d`: `1 - tanh(5 d)`
+    /// within the gate, 0 outside.
+    ///
+    /// ```
+    /// use waymaker_rapier::PushReward;
+    /// assert_eq!(PushReward::gated(0.0), 1.0);
+    /// assert!((PushReward::gated(0.05) - (1.0 - 0.25f64.tanh())).abs() < 1e-12);
+    /// assert_eq!(PushReward::gated(0.1), 0.0);
+    /// ```
+    pub fn gated(d: f64) -> f64 {
+        if d < Self::GATE_RADIUS {
+            1.0 - (Self::GATE_SLOPE * d).tanh()
+        } else {
+            0.0
         }
     }
 }
@@ -353,12 +388,19 @@ impl PlanarTask {
                     .object_position()
                     .expect("a pusher has an object");
                 let success = dist(obj, self.goal) < self.spec.success_threshold;
-                let goal_term = match reward {
-                    PushReward::Paper => dist(ee, self.goal),
-                    PushReward::MopaDense => dist(obj, self.goal),
+                let shaping = match reward {
+                    PushReward::Paper => {
+                        -goal_weight * dist(ee, self.goal) - object_weight * dist(ee, obj)
+                    }
+                    PushReward::MopaDense => {
+                        -goal_weight * dist(obj, self.goal) - object_weight * dist(ee, obj)
+                    }
+                    PushReward::MopaGated => {
+                        goal_weight * PushReward::gated(dist(obj, self.goal))
+                            + object_weight * PushReward::gated(dist(ee, obj))
+                    }
                 };
-                let r = -goal_weight * goal_term - object_weight * dist(ee, obj)
-                    + if success { success_bonus } else { 0.0 };
+                let r = shaping + if success { success_bonus } else { 0.0 };
                 (r, success)
             }
         }
@@ -468,5 +510,18 @@ impl Simulator for PlanarTask {
 
     fn end_effector(&self) -> Option<Vec<f64>> {
         Some(self.end_effector_xy().to_vec())
+    }
+
+    /// Reacher: `end_effector_goal_distance`. Pusher: also
+    /// `end_effector_object_distance` and `object_goal_distance` (success is
+    /// `object_goal_distance < success_threshold`).
+    fn task_metrics(&self) -> Vec<(&'static str, f64)> {
+        let ee = self.end_effector_xy();
+        let mut metrics = vec![("end_effector_goal_distance", dist(ee, self.goal))];
+        if let Some(obj) = self.world.object_position() {
+            metrics.push(("end_effector_object_distance", dist(ee, obj)));
+            metrics.push(("object_goal_distance", dist(obj, self.goal)));
+        }
+        metrics
     }
 }

@@ -274,12 +274,21 @@ fn push_reward(obs: &[f64], variant: PushReward, success: bool) -> f64 {
         PushReward::Paper => -0.3 * dist(ee, goal) - 0.9 * dist(ee, obj) + bonus,
         // MoPA-RL's dense variant.
         PushReward::MopaDense => -0.3 * dist(ee, obj) - 0.9 * dist(obj, goal) + bonus,
+        // MoPA-RL's current gated reward, written out.
+        PushReward::MopaGated => {
+            let gate = |d: f64| if d < 0.1 { 1.0 - (5.0 * d).tanh() } else { 0.0 };
+            0.1 * gate(dist(ee, obj)) + 0.3 * gate(dist(obj, goal)) + bonus
+        }
     }
 }
 
 #[test]
 fn pusher_rewards_follow_the_formula() {
-    for variant in [PushReward::Paper, PushReward::MopaDense] {
+    for variant in [
+        PushReward::Paper,
+        PushReward::MopaDense,
+        PushReward::MopaGated,
+    ] {
         let cfg = PusherConfig {
             reward: variant,
             ..PusherConfig::default()
@@ -296,6 +305,20 @@ fn pusher_rewards_follow_the_formula() {
             assert_eq!(out.info.success, success);
             assert!((out.reward - push_reward(&obs, variant, success)).abs() < 1e-9);
             assert_eq!(out.info.end_effector.as_deref(), Some(&obs[14..16]));
+            let goal = [obs[12], obs[13]];
+            let ee = [obs[14], obs[15]];
+            let obj = [obs[16], obs[17]];
+            let metrics = task.task_metrics();
+            let expected = [
+                ("end_effector_goal_distance", dist(ee, goal)),
+                ("end_effector_object_distance", dist(ee, obj)),
+                ("object_goal_distance", dist(obj, goal)),
+            ];
+            assert_eq!(metrics.len(), expected.len());
+            for ((name, value), (want_name, want)) in metrics.iter().zip(expected) {
+                assert_eq!(*name, want_name);
+                assert!((value - want).abs() < 1e-12, "{name}: {value} vs {want}");
+            }
         }
     }
 }
