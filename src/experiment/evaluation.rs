@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::{task_metrics_of, PlannerUsage, TaskMetrics};
+use crate::experiment::{MetricMeans, PlannerUsage, TaskMetrics};
 use crate::rng::derive_seed;
 use crate::{Agent, AugmentedEnv, Result};
 
@@ -116,10 +116,10 @@ pub fn evaluate(
     let mut total_steps = 0u64;
     let (mut actions, mut planned) = (0u64, 0u64);
     let before = env.counters();
-    let (mut at_start, mut at_end) = (TaskMetrics::new(), TaskMetrics::new());
+    let (mut at_start, mut at_end) = (MetricMeans::default(), MetricMeans::default());
     for ep in 0..episodes {
         let mut obs = env.reset(derive_seed(seed, 0x6576_616c_0000 + ep as u64));
-        add_metrics(&mut at_start, env.simulator());
+        at_start.add(env.simulator().task_metrics());
         let mut success = false;
         loop {
             let action = agent.act(&obs, mode.explore());
@@ -136,13 +136,10 @@ pub fn evaluate(
             }
         }
         successes += success as usize;
-        add_metrics(&mut at_end, env.simulator());
+        at_end.add(env.simulator().task_metrics());
     }
     let (lo, hi) = wilson_interval(successes, episodes);
     let n = episodes.max(1) as f64;
-    for value in at_start.values_mut().chain(at_end.values_mut()) {
-        *value /= n;
-    }
     Ok(EvalSummary {
         episodes,
         success_rate: successes as f64 / n,
@@ -156,16 +153,9 @@ pub fn evaluate(
             planned as f64 / actions as f64
         },
         planner: PlannerUsage::from_counters(&env.counters().since(&before)),
-        mean_task_at_start: at_start,
-        mean_task_at_end: at_end,
+        mean_task_at_start: at_start.means(),
+        mean_task_at_end: at_end.means(),
     })
-}
-
-/// Adds `sim`'s task metrics to the running sums in `sums`.
-fn add_metrics(sums: &mut TaskMetrics, sim: &dyn crate::Simulator) {
-    for (name, value) in task_metrics_of(sim) {
-        *sums.entry(name).or_insert(0.0) += value;
-    }
 }
 
 /// Evaluates both modes on the same episodes (see [`evaluate`]).

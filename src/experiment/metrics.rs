@@ -22,6 +22,56 @@ pub fn task_metrics_of(sim: &dyn crate::Simulator) -> TaskMetrics {
         .collect()
 }
 
+/// Running means of named values, added a record at a time: the task
+/// metrics of a set of episodes, an agent's update statistics.
+///
+/// ```
+/// use waymaker::experiment::MetricMeans;
+/// let mut m = MetricMeans::default();
+/// m.add([("d", 1.0)]);
+/// m.add([("d", 3.0)]);
+/// assert_eq!(m.count(), 2);
+/// assert_eq!(m.means()["d"], 2.0);
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MetricMeans {
+    sums: BTreeMap<String, f64>,
+    count: u64,
+}
+
+impl MetricMeans {
+    /// Adds one record's values (a name missing from it counts as 0).
+    pub fn add<K: AsRef<str>>(&mut self, values: impl IntoIterator<Item = (K, f64)>) {
+        for (name, value) in values {
+            match self.sums.get_mut(name.as_ref()) {
+                Some(sum) => *sum += value,
+                None => {
+                    self.sums.insert(name.as_ref().to_string(), value);
+                }
+            }
+        }
+        self.count += 1;
+    }
+
+    /// Records added.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// The mean of each value over the records added (empty before any).
+    pub fn means(&self) -> BTreeMap<String, f64> {
+        let n = self.count.max(1) as f64;
+        self.sums.iter().map(|(k, v)| (k.clone(), v / n)).collect()
+    }
+}
+
+/// Serialized as its sums, by name.
+impl Serialize for MetricMeans {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.sums.serialize(s)
+    }
+}
+
 /// One training episode.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
@@ -240,15 +290,22 @@ impl MetricsLog {
     /// statistics appear once it learns) widens the header, and earlier rows
     /// get empty cells there. A column a record lacks is left empty.
     fn csv_header(&self, columns: &[(String, String)]) -> Result<Vec<String>> {
-        let text = match std::fs::read_to_string(&self.csv) {
-            Ok(text) => text,
+        let first_line = match std::fs::File::open(&self.csv) {
+            Ok(f) => {
+                let mut line = String::new();
+                BufReader::new(f)
+                    .read_line(&mut line)
+                    .map_err(|e| Error::io(&self.csv, e))?;
+                line
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
             Err(e) => return Err(Error::io(&self.csv, e)),
         };
-        let mut lines = text.lines();
-        let mut header: Vec<String> = match lines.next() {
-            Some(h) if !h.is_empty() => h.split(',').map(str::to_string).collect(),
-            _ => Vec::new(),
+        let first_line = first_line.trim_end_matches('\n');
+        let mut header: Vec<String> = if first_line.is_empty() {
+            Vec::new()
+        } else {
+            first_line.split(',').map(str::to_string).collect()
         };
         let old_width = header.len();
         for (k, _) in columns {
@@ -256,17 +313,19 @@ impl MetricsLog {
                 header.push(k.clone());
             }
         }
-        if header.len() != old_width {
+        // Only a widening reads the rows (a new file has none).
+        if old_width > 0 && header.len() != old_width {
+            let text = std::fs::read_to_string(&self.csv).map_err(|e| Error::io(&self.csv, e))?;
             let pad = ",".repeat(header.len() - old_width);
             let mut rewritten = header.join(",") + "\n";
-            for row in lines {
+            for row in text.lines().skip(1) {
                 rewritten.push_str(row);
-                if old_width > 0 {
-                    rewritten.push_str(&pad);
-                }
+                rewritten.push_str(&pad);
                 rewritten.push('\n');
             }
             crate::io::write_atomic(&self.csv, rewritten.as_bytes())?;
+        } else if old_width == 0 {
+            crate::io::write_atomic(&self.csv, (header.join(",") + "\n").as_bytes())?;
         }
         Ok(header)
     }

@@ -15,7 +15,9 @@ mod trajectory_reuse;
 pub use checkpoint_manifest::{verify_manifest, write_manifest, MANIFEST_FILE};
 pub use config::{ExperimentConfig, Schedule};
 pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRecord, EvalSummary};
-pub use metrics::{task_metrics_of, EpisodeRecord, MetricsLog, PlannerUsage, TaskMetrics};
+pub use metrics::{
+    task_metrics_of, EpisodeRecord, MetricMeans, MetricsLog, PlannerUsage, TaskMetrics,
+};
 pub use policy::{load_policy, LoadedPolicy};
 pub use run_state::RunState;
 pub use trainer::{Progress, TrainObserver, Trainer};

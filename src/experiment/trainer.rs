@@ -11,7 +11,7 @@ use rand::SeedableRng;
 use super::policy::AGENT_STREAM;
 use crate::experiment::{
     evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, write_manifest,
-    EpisodeRecord, EvalRecord, ExperimentConfig, MetricsLog, PlannerUsage, RunState,
+    EpisodeRecord, EvalRecord, ExperimentConfig, MetricMeans, MetricsLog, PlannerUsage, RunState,
 };
 use crate::io::{recover_dir, replace_dir, write_atomic};
 use crate::rng::derive_seed;
@@ -308,8 +308,7 @@ impl Trainer {
         let mut planning_time_s = 0.0;
         let mut time = EpisodeTimes::default();
         let mut last_progress = before.env_steps;
-        let mut updates = 0u64;
-        let mut stats = UpdateStats::default();
+        let mut stats = MetricMeans::default();
         loop {
             let q = self.env.joint_positions();
             let clock = Instant::now();
@@ -343,9 +342,7 @@ impl Trainer {
                     )?;
                     for t in extra {
                         self.agent.observe(t);
-                        let clock = Instant::now();
-                        updates += stats.add(self.agent.update()?);
-                        time.update_s += clock.elapsed().as_secs_f64();
+                        time.update(self.agent.as_mut(), &mut stats)?;
                     }
                 }
             }
@@ -358,9 +355,7 @@ impl Trainer {
                 truncated: step.truncated,
                 duration: step.duration,
             });
-            let clock = Instant::now();
-            updates += stats.add(self.agent.update()?);
-            time.update_s += clock.elapsed().as_secs_f64();
+            time.update(self.agent.as_mut(), &mut stats)?;
             obs = step.observation;
             let now = self.env.counters().env_steps;
             if now - last_progress >= 200 {
@@ -392,7 +387,7 @@ impl Trainer {
             straight_line_ratio: straight as f64 / planned.max(1) as f64,
             planner_failures: delta.planner_failures,
             planner: PlannerUsage::from_counters(&delta),
-            updates,
+            updates: stats.count(),
             agent: stats.means(),
             planning_time_s,
             env_time_s: time.env_s,
@@ -449,6 +444,19 @@ struct EpisodeTimes {
     act_s: f64,
     env_s: f64,
     update_s: f64,
+}
+
+impl EpisodeTimes {
+    /// Lets `agent` update if one is due, timing it; its statistics go to
+    /// `stats`.
+    fn update(&mut self, agent: &mut dyn Agent, stats: &mut MetricMeans) -> Result<()> {
+        let clock = Instant::now();
+        if let Some(update) = agent.update()? {
+            stats.add(update);
+        }
+        self.update_s += clock.elapsed().as_secs_f64();
+        Ok(())
+    }
 }
 
 /// Appends `env_step,x,y` rows for the first `limit` env steps.
@@ -512,29 +520,4 @@ fn truncate_trace(path: &Path, rows: u64) -> Result<()> {
         write_atomic(path, kept.as_bytes())?;
     }
     Ok(())
-}
-
-/// Running sums of the statistics an agent's updates report.
-#[derive(Default)]
-struct UpdateStats {
-    sums: crate::Metrics,
-    count: u64,
-}
-
-impl UpdateStats {
-    /// Adds one update's statistics; returns 1 when an update happened.
-    fn add(&mut self, stats: Option<crate::Metrics>) -> u64 {
-        let Some(stats) = stats else { return 0 };
-        for (name, value) in stats {
-            *self.sums.entry(name).or_insert(0.0) += value;
-        }
-        self.count += 1;
-        1
-    }
-
-    /// The mean of each statistic.
-    fn means(self) -> crate::Metrics {
-        let n = self.count.max(1) as f64;
-        self.sums.into_iter().map(|(k, v)| (k, v / n)).collect()
-    }
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use waymaker::counters::DurationHistogram;
 use waymaker::experiment::{
-    EpisodeRecord, EvalMode, EvalRecord, MetricsLog, PlannerUsage, TaskMetrics,
+    EpisodeRecord, EvalMode, EvalRecord, MetricMeans, MetricsLog, PlannerUsage,
 };
 
 use crate::plots::{human_steps, save_both, Band, RunInspection};
@@ -47,9 +47,9 @@ struct Totals {
     update_time_s: f64,
     /// Wall-clock time of the run at the end of the last episode added.
     wall_time_s: f64,
-    /// Sums over the episodes, by task metric.
-    task_at_start: TaskMetrics,
-    task_at_end: TaskMetrics,
+    /// Task metrics over the episodes (serialized as their sums).
+    task_at_start: MetricMeans,
+    task_at_end: MetricMeans,
 }
 
 impl Totals {
@@ -65,21 +65,10 @@ impl Totals {
         self.update_time_s += e.update_time_s;
         self.wall_time_s = self.wall_time_s.max(e.wall_time_s);
         self.planner.add(&e.planner);
-        for (sums, values) in [
-            (&mut self.task_at_start, &e.task_at_start),
-            (&mut self.task_at_end, &e.task_at_end),
-        ] {
-            for (name, v) in values {
-                *sums.entry(name.clone()).or_insert(0.0) += v;
-            }
-        }
-    }
-
-    /// Mean of a task metric over the episodes, after the reset and at the end.
-    fn task_means(&self, name: &str) -> (f64, f64) {
-        let n = self.episodes.max(1) as f64;
-        let mean = |m: &TaskMetrics| m.get(name).map_or(f64::NAN, |v| v / n);
-        (mean(&self.task_at_start), mean(&self.task_at_end))
+        self.task_at_start
+            .add(e.task_at_start.iter().map(|(k, v)| (k, *v)));
+        self.task_at_end
+            .add(e.task_at_end.iter().map(|(k, v)| (k, *v)));
     }
 
     fn share(n: u64, d: u64) -> f64 {
@@ -314,7 +303,8 @@ fn print_tables(
             }
         );
     }
-    let names: Vec<&String> = all.task_at_end.keys().collect();
+    let all_end = all.task_at_end.means();
+    let names: Vec<&String> = all_end.keys().collect();
     if names.is_empty() {
         return;
     }
@@ -331,12 +321,13 @@ fn print_tables(
         "---|".repeat(names.len())
     );
     for (b, t) in blocks {
+        let (start, end) = (t.task_at_start.means(), t.task_at_end.means());
+        let mean = |m: &std::collections::BTreeMap<String, f64>, n: &str| {
+            m.get(n).copied().unwrap_or(f64::NAN)
+        };
         let cells: Vec<String> = names
             .iter()
-            .map(|n| {
-                let (start, end) = t.task_means(n);
-                format!("{start:.3} → {end:.3}")
-            })
+            .map(|n| format!("{:.3} → {:.3}", mean(&start, n), mean(&end, n)))
             .collect();
         println!(
             "| {}–{} | {} |",
