@@ -22,7 +22,9 @@ impl EvalMode {
     /// Both modes, in the order evaluations run them.
     pub const BOTH: [EvalMode; 2] = [EvalMode::Stochastic, EvalMode::Deterministic];
 
-    fn explore(self) -> bool {
+    /// Whether the policy samples its actions in this mode (the `explore`
+    /// argument of [`Agent::act`](crate::Agent::act)).
+    pub fn explore(self) -> bool {
         self == EvalMode::Stochastic
     }
 }

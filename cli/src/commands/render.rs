@@ -106,7 +106,7 @@ pub fn render_run(
     recorder.record_frame(frame(&env.simulator().joint_positions(), &obs)?);
     let agent = policy.agent_mut();
     loop {
-        let step = env.step(&agent.act(&obs, mode == EvalMode::Stochastic))?;
+        let step = env.step(&agent.act(&obs, mode.explore()))?;
         if step.info.planned && !step.info.planner_failed {
             if let Some(target) = &step.info.target {
                 recorder.add_target(target.clone());
