@@ -92,6 +92,15 @@ impl Error {
         }
     }
 
+    /// The same error, a [`Error::Config`] re-labelled as coming from
+    /// `file` (validation runs on parsed values and knows only the field).
+    pub fn in_file(self, file: &str) -> Self {
+        match self {
+            Error::Config { field, message, .. } => Error::config(file, field, message),
+            other => other,
+        }
+    }
+
     /// An [`Error::Model`].
     pub fn model(
         file: impl Into<String>,

@@ -1,49 +1,11 @@
-//! The preset experiment configs of `configs/`, embedded in the binary.
+//! Loading a config given on the command line: a file, or a preset name
+//! (the presets live in [`waymaker::experiment::presets`]).
 
 use anyhow::Result;
+use waymaker::experiment::presets::{self, preset_text};
 use waymaker::experiment::ExperimentConfig;
 
 use crate::commands::usage;
-
-/// `(name, TOML)` of every preset, `<task>-mp-sac` and `<task>-sac`.
-pub const PRESETS: &[(&str, &str)] = &[
-    (
-        "pusher-4obs-mp-sac",
-        include_str!("../../configs/pusher-4obs-mp-sac.toml"),
-    ),
-    (
-        "pusher-4obs-sac",
-        include_str!("../../configs/pusher-4obs-sac.toml"),
-    ),
-    (
-        "pusher-4obs-sac-large",
-        include_str!("../../configs/pusher-4obs-sac-large.toml"),
-    ),
-    (
-        "pusher-2obs-mp-sac",
-        include_str!("../../configs/pusher-2obs-mp-sac.toml"),
-    ),
-    (
-        "pusher-2obs-sac",
-        include_str!("../../configs/pusher-2obs-sac.toml"),
-    ),
-    (
-        "reacher-4obs-mp-sac",
-        include_str!("../../configs/reacher-4obs-mp-sac.toml"),
-    ),
-    (
-        "reacher-4obs-sac",
-        include_str!("../../configs/reacher-4obs-sac.toml"),
-    ),
-];
-
-/// The experiment `train` runs when given no config.
-pub const DEFAULT_PRESET: &str = "pusher-4obs-mp-sac";
-
-/// The TOML of a preset.
-pub fn preset_text(name: &str) -> Option<&'static str> {
-    PRESETS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
-}
 
 /// Loads `spec`: a path to a TOML file, or a preset name.
 pub fn load(spec: &str) -> Result<ExperimentConfig> {
@@ -54,7 +16,7 @@ pub fn load(spec: &str) -> Result<ExperimentConfig> {
     if let Some(text) = preset_text(spec) {
         return Ok(ExperimentConfig::from_toml_str(
             text,
-            &format!("configs/{spec}.toml (embedded)"),
+            &presets::origin(spec),
         )?);
     }
     if spec.ends_with(".toml") || spec.contains('/') {
@@ -64,7 +26,7 @@ pub fn load(spec: &str) -> Result<ExperimentConfig> {
         )
         .into());
     }
-    let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+    let names: Vec<&str> = presets::names().collect();
     usage(format!(
         "'{spec}' is neither a config file nor a preset; presets: {}",
         names.join(", ")

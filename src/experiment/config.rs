@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::experiment::env_config::{build_env, validate_env_tables};
 use crate::experiment::TrajectoryReuse;
 use crate::{
     ActionMapping, ActionRouter, Agent, AgentConfig, AugmentedEnv, AugmentedEnvSettings, Error,
@@ -95,10 +96,7 @@ impl ExperimentConfig {
     /// Parses a config from TOML text; `origin` names the file in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
         let config: Self = crate::config::from_toml_str(text, origin)?;
-        config.validate().map_err(|e| match e {
-            Error::Config { field, message, .. } => Error::config(origin, field, message),
-            other => other,
-        })?;
+        config.validate().map_err(|e| e.in_file(origin))?;
         Ok(config)
     }
 
@@ -131,43 +129,29 @@ impl ExperimentConfig {
         if self.schedule.checkpoint_interval == 0 {
             return err("schedule.checkpoint_interval", "expected a value > 0");
         }
-        self.env.validate()?;
-        self.action_mapping.validate()?;
-        self.router.validate()?;
         if let Some(reuse) = &self.trajectory_reuse {
             reuse.validate()?;
         }
-        if self.router.may_plan() {
-            if self.planner.is_none() {
-                return err(
-                    "planner",
-                    "the router can plan, so a [planner] table is required",
-                );
-            }
-            if self.time_parameterizer.is_none() {
-                return err(
-                    "time_parameterizer",
-                    "the router can plan, so a [time_parameterizer] table is required",
-                );
-            }
-        }
+        validate_env_tables(
+            self.router.as_ref(),
+            &self.action_mapping,
+            &self.env,
+            self.planner.is_some(),
+            self.time_parameterizer.is_some(),
+        )?;
         Ok(())
     }
 
     /// Builds the augmented environment.
     pub fn build_env(&self) -> Result<AugmentedEnv> {
-        let sim = self.task.build()?;
-        let mut builder = AugmentedEnv::builder(sim)
-            .router(clone_router(self.router.as_ref())?)
-            .action_mapping(self.action_mapping)
-            .settings(self.env.clone());
-        if let Some(p) = &self.planner {
-            builder = builder.planner(p.build()?);
-        }
-        if let Some(t) = &self.time_parameterizer {
-            builder = builder.time_parameterizer(t.build()?);
-        }
-        builder.build()
+        build_env(
+            self.task.as_ref(),
+            self.planner.as_deref(),
+            self.time_parameterizer.as_deref(),
+            self.router.as_ref(),
+            &self.action_mapping,
+            &self.env,
+        )
     }
 
     /// Builds the agent for `env`.
@@ -180,11 +164,4 @@ impl ExperimentConfig {
     pub fn run_dir(&self, seed: u64) -> PathBuf {
         self.output_dir.join(&self.name).join(seed.to_string())
     }
-}
-
-/// Routers are small data; a copy goes into each environment.
-fn clone_router(router: &dyn ActionRouter) -> Result<Box<dyn ActionRouter>> {
-    let value =
-        serde_json::to_value(router).map_err(|e| Error::InvalidInput(format!("router: {e}")))?;
-    serde_json::from_value(value).map_err(|e| Error::InvalidInput(format!("router: {e}")))
 }

@@ -5,15 +5,18 @@
 
 mod checkpoint_manifest;
 mod config;
+mod env_config;
 mod evaluation;
 mod metrics;
 mod policy;
+pub mod presets;
 mod run_state;
 mod trainer;
 mod trajectory_reuse;
 
 pub use checkpoint_manifest::{verify_manifest, write_manifest, MANIFEST_FILE};
 pub use config::{ExperimentConfig, Schedule};
+pub use env_config::EnvConfig;
 pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRecord, EvalSummary};
 pub use metrics::{
     task_metrics_of, EpisodeRecord, MetricMeans, MetricsLog, PlannerUsage, TaskMetrics,

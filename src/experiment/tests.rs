@@ -229,3 +229,31 @@ fn a_record_with_new_columns_widens_the_csv_and_keeps_earlier_rows() {
     let rows: Vec<serde_json::Value> = log.read().unwrap();
     assert_eq!(rows.len(), 3);
 }
+
+#[test]
+fn the_env_tables_of_an_experiment_build_the_same_environment_as_the_experiment() {
+    let from_experiment = config().build_env().unwrap();
+    let from_env_tables = EnvConfig::from_toml_str(CONFIG, "test.toml")
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut envs = [from_experiment, from_env_tables];
+    let obs = envs.each_mut().map(|e| e.reset(9));
+    assert_eq!(obs[0], obs[1]);
+    for action in [[0.9, -0.4], [0.05, 0.02], [-1.0, 1.0]] {
+        let [a, b] = envs.each_mut().map(|e| e.step(&action).unwrap());
+        assert_eq!(a.observation, b.observation);
+        assert_eq!((a.reward, a.duration), (b.reward, b.duration));
+    }
+}
+
+#[test]
+fn the_env_tables_reject_unknown_keys_and_bad_values_by_name() {
+    let unknown = CONFIG.replace("name = \"point\"", "tipo = 1\nname = \"point\"");
+    let err = EnvConfig::from_toml_str(&unknown, "x.toml").unwrap_err();
+    assert!(err.to_string().contains("tipo"), "{err}");
+    let bad = CONFIG.replace("eta = 0.1", "eta = -1.0");
+    let err = EnvConfig::from_toml_str(&bad, "x.toml").unwrap_err();
+    assert!(err.to_string().starts_with("x.toml"), "{err}");
+    assert!(err.to_string().contains("eta"), "{err}");
+}

@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 
-use crate::presets::{load, preset_text, PRESETS};
+use crate::presets::load;
+use waymaker::experiment::presets::{preset_text, PRESETS};
 
 /// Preset configs.
 #[derive(clap::Subcommand, Debug)]

@@ -6,8 +6,9 @@ use anyhow::Result;
 use waymaker::experiment::{EvalMode, EvalRecord, EvalSummary, MetricsLog, Trainer};
 
 use crate::plots::{save_both, Band, LearningCurve};
-use crate::presets::{load, DEFAULT_PRESET};
+use crate::presets::load;
 use crate::progress::BarObserver;
+use waymaker::experiment::presets::DEFAULT_PRESET;
 
 /// Train an agent and write metrics, checkpoints, the resolved config and a
 /// learning-curve plot under `runs/<name>/<seed>/` (or `--out`).

@@ -185,6 +185,24 @@ impl CommonTaskConfig {
             ));
         }
         self.physics.validate(CONFIG_FILE)?;
+        if matches!(
+            objective,
+            Objective::Push {
+                goal_beyond_object: true,
+                ..
+            }
+        ) && target_region.centre() == arm.base
+        {
+            return Err(Error::config(
+                CONFIG_FILE,
+                "goal_beyond_object",
+                format!(
+                    "needs a target_region whose centre is away from the arm's base {:?}: \
+                     the push axis runs from the base to that centre",
+                    arm.base
+                ),
+            ));
+        }
         if self.max_velocity >= self.physics.reference_velocity_limit {
             return Err(Error::config(
                 CONFIG_FILE,
@@ -320,6 +338,14 @@ task_config! {
         object_radius: f64 = 0.02,
         /// Smallest object-to-goal distance at reset (m; MoPA-RL: 0.1).
         min_object_goal_distance: f64 = 0.1,
+        /// Sample the goal no nearer to the arm's base than the object,
+        /// measured along the axis from the base to the target region's
+        /// centre, so that the arm pushes the object away from itself
+        /// (MoPA-RL's reset: `goal.x <= box.x`, its region lying on the −x
+        /// side of the base). `false` samples the two independently, and
+        /// then about half of the goals lie between the base and the object:
+        /// the arm, reaching through the corridor, would have to pull it back.
+        goal_beyond_object: bool = true,
         /// Reward variant: `paper` (the formula the paper prints),
         /// `mopa_dense` (MoPA-RL's dense variant; `object_to_goal` is
         /// accepted for it) or `mopa_gated` (MoPA-RL's current reward,
@@ -380,6 +406,7 @@ impl PusherConfig {
         Ok(Objective::Push {
             object_radius: self.object_radius,
             min_object_goal_distance: self.min_object_goal_distance,
+            goal_beyond_object: self.goal_beyond_object,
             reward: self.reward,
             goal_weight: self.goal_weight(),
             object_weight: self.object_weight(),

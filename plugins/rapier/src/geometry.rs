@@ -326,6 +326,11 @@ impl Region {
         (0..2).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
     }
 
+    /// The rectangle's centre.
+    pub fn centre(&self) -> [f64; 2] {
+        self.lerp(0.5, 0.5)
+    }
+
     /// A point at fractions `(u, v)` in `[0, 1]^2` of the rectangle.
     pub fn lerp(&self, u: f64, v: f64) -> [f64; 2] {
         [

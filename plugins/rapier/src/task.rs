@@ -21,6 +21,12 @@
 //!   `success_threshold` = 0.05 of the goal, MoPA-RL's value for its 2-D
 //!   pusher.
 //!
+//! # Reset
+//! The arm starts at `initial_qpos` plus uniform noise, clear of obstacles;
+//! goal and object are drawn in `target_region`, at least
+//! `min_object_goal_distance` apart and, with `goal_beyond_object`, the goal
+//! no nearer to the base than the object along the axis from the base to the
+//! region's centre ([`TaskSpec::along_push_axis`]).
 //!
 //! An episode is truncated after `horizon` (400) steps; every call of
 //! [`Simulator::step`] is one env step, so each executed planner sample
@@ -109,6 +115,9 @@ pub enum Objective {
         object_radius: f64,
         /// Smallest object-to-goal distance at reset (m).
         min_object_goal_distance: f64,
+        /// The goal lies no nearer to the base than the object along the
+        /// axis from the base to the target region's centre.
+        goal_beyond_object: bool,
         /// Reward variant.
         reward: PushReward,
         /// Weight of the goal-distance term (0.3).
@@ -171,6 +180,16 @@ impl TaskSpec {
             time_limit_s: 1.0,
             queries: Vec::new(),
         }
+    }
+
+    /// How far `p` lies along the push axis, the direction from the arm's
+    /// base to the target region's centre (in metres from the base).
+    pub fn along_push_axis(&self, p: [f64; 2]) -> f64 {
+        let base = self.arm.base;
+        let c = self.target_region.centre();
+        let axis = [c[0] - base[0], c[1] - base[1]];
+        let len = axis[0].hypot(axis[1]);
+        ((p[0] - base[0]) * axis[0] + (p[1] - base[1]) * axis[1]) / len
     }
 
     fn checker(&self, margin: f64) -> Result<PlanarArmChecker> {
@@ -324,6 +343,7 @@ impl PlanarTask {
                 Objective::Push {
                     object_radius,
                     min_object_goal_distance,
+                    goal_beyond_object,
                     ..
                 } => {
                     let (Some(goal), Some(object)) = (
@@ -333,6 +353,11 @@ impl PlanarTask {
                         continue;
                     };
                     if dist(goal, object) < min_object_goal_distance {
+                        continue;
+                    }
+                    if goal_beyond_object
+                        && spec.along_push_axis(goal) < spec.along_push_axis(object)
+                    {
                         continue;
                     }
                     let points = spec.arm.joint_points(&q);

@@ -52,6 +52,46 @@ fn reset_is_deterministic_and_collision_free() {
 }
 
 #[test]
+fn pusher_goals_lie_beyond_the_object_unless_turned_off() {
+    // Along the axis from the base to the target region's centre (+x for the
+    // shipped layout), the goal is never nearer than the object: the arm
+    // pushes the object away from itself. Sampled independently, about half
+    // of the goals would lie between base and object.
+    let behind = |cfg: PusherConfig| {
+        let mut task = PlanarTask::new(Pusher4Obs(cfg).spec().unwrap()).unwrap();
+        (0..200)
+            .filter(|&seed| {
+                task.reset(seed);
+                let (o, g) = (task.object_position().unwrap(), task.goal());
+                task.spec().along_push_axis(g) < task.spec().along_push_axis(o)
+            })
+            .count()
+    };
+    assert_eq!(behind(PusherConfig::default()), 0);
+    let independent = behind(PusherConfig {
+        goal_beyond_object: false,
+        ..Default::default()
+    });
+    assert!((60..=140).contains(&independent), "{independent} of 200");
+    let spec = Pusher4Obs(PusherConfig::default()).spec().unwrap();
+    assert!((spec.along_push_axis([0.3, 0.05]) - 0.3).abs() < 1e-12);
+}
+
+#[test]
+fn goal_beyond_object_needs_a_target_region_away_from_the_base() {
+    let cfg = PusherConfig {
+        target_region: Some(Region {
+            min: [-0.1, -0.1],
+            max: [0.1, 0.1],
+        }),
+        ..Default::default()
+    };
+    let err = Pusher4Obs(cfg).spec().unwrap_err().to_string();
+    assert!(err.contains("goal_beyond_object"), "{err}");
+    assert!(err.contains("target_region"), "{err}");
+}
+
+#[test]
 fn the_obstacles_block_the_straight_sweep_to_the_front() {
     // From the start (pointing back-down) to a stretched arm in front, the
     // straight joint-space line collides: the arm must go around.

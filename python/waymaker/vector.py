@@ -1,0 +1,66 @@
+"""Several environments of one config, stepped together in Rust."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from waymaker import _waymaker
+
+
+class WaymakerVectorEnv(VectorEnv):
+    """``num_envs`` copies of a waymaker environment.
+
+    One ``step`` steps every copy on Rust threads with the GIL released and
+    returns NumPy arrays (no per-environment Python objects). A copy whose
+    episode ended is reset by the next ``step``, which ignores its action
+    and returns its first observation with reward 0 (Gymnasium's
+    next-step autoreset). ``info`` holds the arrays ``duration``,
+    ``planned``, ``planner_failed``, ``success``, ``discounted_reward`` and
+    ``autoreset``. ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, so
+    copy ``i`` replays ``WaymakerEnv(config)`` reset with ``seed=s + i``.
+    """
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, config: str = "pusher-4obs-mp-sac", num_envs: int = 1) -> None:
+        self._env = _waymaker.VectorEnv(str(config), int(num_envs))
+        self.config = str(config)
+        self.num_envs = int(num_envs)
+        self.gamma: float = self._env.gamma
+        self.single_observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(self._env.observation_dim,), dtype=np.float32
+        )
+        self.single_action_space = spaces.Box(
+            -1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32
+        )
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._seeded = False
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None and not isinstance(seed, (int, np.integer)):
+            raise ValueError(f"seed: expected one int (copy i gets seed + i), got {seed!r}")
+        self._np_random, self._np_random_seed = seeding.np_random(seed)
+        if seed is None and not self._seeded:
+            seed = int(self._np_random.integers(0, 2**62))
+        self._seeded = True
+        return self._env.reset(None if seed is None else int(seed)), {}
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        return self._env.step(a)
+
+
+def vector(config: str = "pusher-4obs-mp-sac", num_envs: int = 1) -> WaymakerVectorEnv:
+    """``num_envs`` environments of ``config``, stepped together."""
+    return WaymakerVectorEnv(config, num_envs)
