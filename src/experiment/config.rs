@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::env_config::{build_env, validate_env_tables};
+use crate::experiment::env_config::EnvTables;
 use crate::experiment::TrajectoryReuse;
 use crate::{
     ActionMapping, ActionRouter, Agent, AgentConfig, AugmentedEnv, AugmentedEnvSettings, Error,
@@ -132,26 +132,23 @@ impl ExperimentConfig {
         if let Some(reuse) = &self.trajectory_reuse {
             reuse.validate()?;
         }
-        validate_env_tables(
-            self.router.as_ref(),
-            &self.action_mapping,
-            &self.env,
-            self.planner.is_some(),
-            self.time_parameterizer.is_some(),
-        )?;
-        Ok(())
+        self.env_tables().validate()
     }
 
     /// Builds the augmented environment.
     pub fn build_env(&self) -> Result<AugmentedEnv> {
-        build_env(
-            self.task.as_ref(),
-            self.planner.as_deref(),
-            self.time_parameterizer.as_deref(),
-            self.router.as_ref(),
-            &self.action_mapping,
-            &self.env,
-        )
+        self.env_tables().build()
+    }
+
+    fn env_tables(&self) -> EnvTables<'_> {
+        EnvTables {
+            task: self.task.as_ref(),
+            planner: self.planner.as_deref(),
+            time_parameterizer: self.time_parameterizer.as_deref(),
+            router: self.router.as_ref(),
+            action_mapping: &self.action_mapping,
+            env: &self.env,
+        }
     }
 
     /// Builds the agent for `env`.

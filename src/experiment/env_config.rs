@@ -89,79 +89,77 @@ impl EnvConfig {
 
     /// Checks values that types cannot express; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        validate_env_tables(
-            self.router.as_ref(),
-            &self.action_mapping,
-            &self.env,
-            self.planner.is_some(),
-            self.time_parameterizer.is_some(),
-        )
+        self.tables().validate()
     }
 
     /// Builds the augmented environment, as `waymaker train` does.
     pub fn build(&self) -> Result<AugmentedEnv> {
-        build_env(
-            self.task.as_ref(),
-            self.planner.as_deref(),
-            self.time_parameterizer.as_deref(),
-            self.router.as_ref(),
-            &self.action_mapping,
-            &self.env,
-        )
+        self.tables().build()
+    }
+
+    fn tables(&self) -> EnvTables<'_> {
+        EnvTables {
+            task: self.task.as_ref(),
+            planner: self.planner.as_deref(),
+            time_parameterizer: self.time_parameterizer.as_deref(),
+            router: self.router.as_ref(),
+            action_mapping: &self.action_mapping,
+            env: &self.env,
+        }
     }
 }
 
-/// The checks of the environment tables, shared by [`EnvConfig`] and the
-/// experiment config.
-pub(crate) fn validate_env_tables(
-    router: &dyn ActionRouter,
-    mapping: &ActionMapping,
-    env: &AugmentedEnvSettings,
-    has_planner: bool,
-    has_time_parameterizer: bool,
-) -> Result<()> {
-    let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
-    env.validate()?;
-    mapping.validate()?;
-    router.validate()?;
-    if router.may_plan() {
-        if !has_planner {
-            return err(
-                "planner",
-                "the router can plan, so a [planner] table is required",
-            );
-        }
-        if !has_time_parameterizer {
-            return err(
-                "time_parameterizer",
-                "the router can plan, so a [time_parameterizer] table is required",
-            );
-        }
-    }
-    Ok(())
+/// The environment tables, borrowed from [`EnvConfig`] or from the
+/// experiment config: the one place that checks them and builds the
+/// environment from them.
+pub(crate) struct EnvTables<'a> {
+    pub task: &'a dyn TaskConfig,
+    pub planner: Option<&'a dyn PlannerConfig>,
+    pub time_parameterizer: Option<&'a dyn TimeParameterizerConfig>,
+    pub router: &'a dyn ActionRouter,
+    pub action_mapping: &'a ActionMapping,
+    pub env: &'a AugmentedEnvSettings,
 }
 
-/// Builds the augmented environment from the environment tables.
-pub(crate) fn build_env(
-    task: &dyn TaskConfig,
-    planner: Option<&dyn PlannerConfig>,
-    time_parameterizer: Option<&dyn TimeParameterizerConfig>,
-    router: &dyn ActionRouter,
-    mapping: &ActionMapping,
-    env: &AugmentedEnvSettings,
-) -> Result<AugmentedEnv> {
-    let sim = task.build()?;
-    let mut builder = AugmentedEnv::builder(sim)
-        .router(clone_router(router)?)
-        .action_mapping(*mapping)
-        .settings(env.clone());
-    if let Some(p) = planner {
-        builder = builder.planner(p.build()?);
+impl EnvTables<'_> {
+    /// Checks values that types cannot express; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
+        self.env.validate()?;
+        self.action_mapping.validate()?;
+        self.router.validate()?;
+        if self.router.may_plan() {
+            if self.planner.is_none() {
+                return err(
+                    "planner",
+                    "the router can plan, so a [planner] table is required",
+                );
+            }
+            if self.time_parameterizer.is_none() {
+                return err(
+                    "time_parameterizer",
+                    "the router can plan, so a [time_parameterizer] table is required",
+                );
+            }
+        }
+        Ok(())
     }
-    if let Some(t) = time_parameterizer {
-        builder = builder.time_parameterizer(t.build()?);
+
+    /// Builds the augmented environment.
+    pub fn build(&self) -> Result<AugmentedEnv> {
+        let sim = self.task.build()?;
+        let mut builder = AugmentedEnv::builder(sim)
+            .router(clone_router(self.router)?)
+            .action_mapping(*self.action_mapping)
+            .settings(self.env.clone());
+        if let Some(p) = self.planner {
+            builder = builder.planner(p.build()?);
+        }
+        if let Some(t) = self.time_parameterizer {
+            builder = builder.time_parameterizer(t.build()?);
+        }
+        builder.build()
     }
-    builder.build()
 }
 
 /// Routers are small data; a copy goes into each environment.
