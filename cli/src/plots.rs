@@ -1,11 +1,13 @@
 //! Plots people look at: learning curves, comparisons (the paper's Fig. 3)
-//! and exploration scatters (Fig. 5), each as PNG and SVG.
+//! and end-effector coverage (Fig. 5), each as PNG and SVG.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+use crate::coverage::CellCounts;
 
 /// The palette, one colour per config.
 const COLOURS: [RGBColor; 8] = [
@@ -30,6 +32,8 @@ pub struct Band {
     pub label: String,
     /// Points `(x, y, y_low, y_high)`.
     pub points: Vec<(f64, f64, f64, f64)>,
+    /// Index of its colour in the palette ([`colour`]).
+    pub colour: usize,
 }
 
 /// A figure that can be drawn on any plotters backend.
@@ -64,30 +68,54 @@ pub fn save_both(stem: &Path, figure: &impl Figure) -> Result<[PathBuf; 2]> {
     Ok([png, svg])
 }
 
-/// Success rate (with bands) against env steps.
-pub struct SuccessCurves<'a> {
-    /// Title.
-    pub title: &'a str,
-    /// One band per config or run.
-    pub bands: &'a [Band],
+/// One chart of a [`BandGrid`].
+pub struct Panel {
+    /// Caption.
+    pub title: String,
+    /// Label of the x axis.
+    pub x_desc: &'static str,
+    /// Label of the y axis.
+    pub y_desc: &'static str,
+    /// The y range, `None` to fit the data.
+    pub y_range: Option<(f64, f64)>,
+    /// The curves, one colour each (the same index, the same colour, in
+    /// every panel).
+    pub bands: Vec<Band>,
 }
 
-impl Figure for SuccessCurves<'_> {
+/// Panels of curves with shaded bands in rows and columns: success over
+/// seeds for several tasks (the paper's Fig. 3), a share over training.
+pub struct BandGrid {
+    /// Rows of panels; every row has the same number of panels.
+    pub rows: Vec<Vec<Panel>>,
+}
+
+impl Figure for BandGrid {
     fn size(&self) -> (u32, u32) {
-        (960, 600)
+        let cols = self.rows.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
+        let rows = self.rows.len().max(1) as u32;
+        (640 * cols, 440 * rows)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE).map_err(plot_err)?;
-        draw_bands(
-            root,
-            self.title,
-            "success rate",
-            Some((0.0, 1.02)),
-            self.bands,
-        )
+        let cols = self.rows.iter().map(Vec::len).max().unwrap_or(1).max(1);
+        let areas = root.split_evenly((self.rows.len().max(1), cols));
+        for (r, row) in self.rows.iter().enumerate() {
+            for (c, p) in row.iter().enumerate() {
+                draw_bands(
+                    &areas[r * cols + c],
+                    &p.title,
+                    p.x_desc,
+                    p.y_desc,
+                    p.y_range,
+                    &p.bands,
+                )?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -116,6 +144,7 @@ impl Figure for LearningCurve<'_> {
         draw_bands(
             &areas[0],
             self.title,
+            "environment steps",
             "success rate",
             Some((0.0, 1.02)),
             self.success,
@@ -123,6 +152,7 @@ impl Figure for LearningCurve<'_> {
         draw_bands(
             &areas[1],
             "evaluation return",
+            "environment steps",
             "mean episode return",
             None,
             self.returns,
@@ -193,6 +223,7 @@ impl Figure for RunInspection<'_> {
         draw_bands(
             &areas[1],
             "over training",
+            "environment steps",
             "share",
             Some((0.0, 1.02)),
             &self.shares,
@@ -205,6 +236,7 @@ impl Figure for RunInspection<'_> {
 fn draw_bands<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
+    x_desc: &str,
     y_desc: &str,
     y_range: Option<(f64, f64)>,
     bands: &[Band],
@@ -234,7 +266,7 @@ where
         }
     });
     let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 26))
+        .caption(title, ("sans-serif", 24))
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(60)
@@ -242,14 +274,14 @@ where
         .map_err(plot_err)?;
     chart
         .configure_mesh()
-        .x_desc("environment steps")
+        .x_desc(x_desc)
         .y_desc(y_desc)
         .x_label_formatter(&|x| human_steps(*x))
         .light_line_style(RGBColor(0xee, 0xee, 0xee))
         .draw()
         .map_err(plot_err)?;
-    for (i, band) in bands.iter().enumerate() {
-        let c = colour(i);
+    for band in bands {
+        let c = colour(band.colour);
         if band.points.iter().any(|p| p.2 != p.1 || p.3 != p.1) {
             let mut poly: Vec<(f64, f64)> = band.points.iter().map(|p| (p.0, p.3)).collect();
             poly.extend(band.points.iter().rev().map(|p| (p.0, p.2)));
@@ -284,11 +316,12 @@ where
     Ok(())
 }
 
-/// End-effector positions, one panel per run, side by side.
+/// Where the end effector went, one panel per run, side by side: every
+/// visited cell shaded by its number of visits (log scale).
 pub struct Exploration<'a> {
-    /// `(run label, positions)` per panel.
-    pub panels: &'a [(String, Vec<(f64, f64)>)],
-    /// The env-step budget the positions cover.
+    /// `(run label, palette colour, cell counts)` per panel.
+    pub panels: &'a [(String, usize, CellCounts)],
+    /// The env-step budget the counts cover.
     pub steps: u64,
 }
 
@@ -301,15 +334,16 @@ impl Figure for Exploration<'_> {
         DB::ErrorType: 'static,
     {
         let (mut lo, mut hi) = (-0.45f64, 0.45f64);
-        for (_, pts) in self.panels {
-            for &(x, y) in pts {
+        for (_, _, c) in self.panels {
+            for &(ix, iy) in c.visits.keys() {
+                let (x, y) = (ix as f64 * c.cell_m, iy as f64 * c.cell_m);
                 lo = lo.min(x.min(y));
-                hi = hi.max(x.max(y));
+                hi = hi.max(x.max(y) + c.cell_m);
             }
         }
         root.fill(&WHITE).map_err(plot_err)?;
         let areas = root.split_evenly((1, self.panels.len().max(1)));
-        for (i, ((name, pts), area)) in self.panels.iter().zip(areas.iter()).enumerate() {
+        for ((name, colour_index, counts), area) in self.panels.iter().zip(areas.iter()) {
             let mut chart = ChartBuilder::on(area)
                 .caption(
                     format!("{name}: first {} env steps", human_steps(self.steps as f64)),
@@ -327,12 +361,15 @@ impl Figure for Exploration<'_> {
                 .light_line_style(RGBColor(0xee, 0xee, 0xee))
                 .draw()
                 .map_err(plot_err)?;
-            let c = colour(i);
+            let c = colour(*colour_index);
+            let most = counts.visits.values().copied().max().unwrap_or(1).max(1) as f64;
+            let side = counts.cell_m;
             chart
-                .draw_series(
-                    pts.iter()
-                        .map(|&(x, y)| Circle::new((x, y), 1, c.mix(0.25).filled())),
-                )
+                .draw_series(counts.visits.iter().map(|(&(ix, iy), &v)| {
+                    let (x, y) = (ix as f64 * side, iy as f64 * side);
+                    let shade = 0.15 + 0.85 * (1.0 + v as f64).ln() / (1.0 + most).ln();
+                    Rectangle::new([(x, y), (x + side, y + side)], c.mix(shade).filled())
+                }))
                 .map_err(plot_err)?;
         }
         Ok(())

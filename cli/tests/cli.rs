@@ -397,10 +397,64 @@ fn compare_trains_every_config_and_seed_and_plots_them() {
     }
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(
-        table.contains("| a |") && table.contains("| b |"),
+        table.contains("| a | 2 |") && table.contains("| b | 2 |"),
         "{table}"
     );
-    assert!(table.contains("(n=2)"), "{table}");
+    // The planner-augmented config gets a planner-share curve.
+    assert!(cmp.join("compare-planner-share.png").exists());
+
+    // The same figures and table from the run directories alone, as from
+    // committed results: only the CSV files are kept.
+    let kept = dir.path().join("results/cmp");
+    for run in ["a/0", "a/1", "b/0", "b/1"] {
+        std::fs::create_dir_all(kept.join(run)).unwrap();
+        for f in ["eval.csv", "episodes.csv"] {
+            std::fs::copy(cmp.join(run).join(f), kept.join(run).join(f)).unwrap();
+        }
+    }
+    let out = waymaker(
+        &[
+            "compare",
+            "--from",
+            "results/cmp",
+            "--out",
+            "figs",
+            "--stem",
+            "fig3",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(String::from_utf8_lossy(&out.stdout), table);
+    for f in ["fig3.png", "fig3.svg", "fig3.md", "fig3-planner-share.svg"] {
+        assert!(dir.path().join("figs").join(f).exists(), "{f}");
+    }
+    // Names after --from pick configs.
+    let out = waymaker(
+        &[
+            "compare",
+            "--from",
+            "results/cmp",
+            "a",
+            "--out",
+            "figs",
+            "--stem",
+            "only-a",
+        ],
+        dir.path(),
+    );
+    let only_a = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        only_a.contains("| a |") && !only_a.contains("| b |"),
+        "{only_a}"
+    );
+    let out = waymaker(&["compare", "--from", "nowhere"], dir.path());
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));
 }
 
 #[test]
@@ -433,6 +487,41 @@ fn explore_and_render_draw_runs() {
     assert!(cells > 0 && lines[1]["cells_visited"].as_u64() == Some(cells));
     let out = waymaker(&["explore", "p", "--cell", "0"], dir.path());
     assert_eq!(out.status.code(), Some(2));
+    // The cell counts stand in for the trace, at the same coverage.
+    std::fs::create_dir_all(dir.path().join("kept/p")).unwrap();
+    let out = waymaker(
+        &[
+            "explore",
+            "p",
+            "--steps",
+            "1000",
+            "--out",
+            "ex2",
+            "--cells-to",
+            "kept/p/end_effector_cells.csv",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = waymaker(
+        &["explore", "kept/p", "--steps", "1000", "--out", "ex3"],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert_eq!(line["cells_visited"].as_u64(), Some(cells));
+    let out = waymaker(&["explore", "kept/p", "--steps", "500"], dir.path());
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--steps"));
     // The point robot has no renderer: a clear error, exit code 2.
     let out = waymaker(&["render", "p"], dir.path());
     assert_eq!(out.status.code(), Some(2));

@@ -5,6 +5,7 @@
 
 mod checkpoint_manifest;
 mod config;
+mod csv_table;
 mod env_config;
 mod evaluation;
 mod metrics;
@@ -16,6 +17,7 @@ mod trajectory_reuse;
 
 pub use checkpoint_manifest::{verify_manifest, write_manifest, MANIFEST_FILE};
 pub use config::{ExperimentConfig, Schedule};
+pub use csv_table::CsvTable;
 pub use env_config::EnvConfig;
 pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRecord, EvalSummary};
 pub use metrics::{

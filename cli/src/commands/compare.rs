@@ -1,27 +1,35 @@
-//! `waymaker compare CONFIG... --seeds 4`: the paper's Fig. 3.
+//! `waymaker compare CONFIG... --seeds 4`: the paper's Fig. 3; `waymaker
+//! compare --from DIR...`: the same figures and table from runs already on
+//! disk (e.g. the committed `docs/results/<task>/`), one row per task.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
 use anyhow::{Context, Result};
-use waymaker::experiment::{EvalRecord, MetricsLog};
 
-use crate::plots::{human_steps, save_both, Band, SuccessCurves};
+use crate::plots::{save_both, BandGrid, Panel};
 use crate::presets::load;
+use crate::seed_results::{assign_colours, summary_table, CurveKind, TaskRuns};
 
 /// Train every config with every seed (separate processes, at most one per
-/// core at a time), then plot success rate against env steps with mean ±
-/// std bands, one colour per config, and print a table of success at fixed
-/// budgets.
+/// core at a time), then plot success rate (stochastic and deterministic
+/// evaluation, against env steps and against policy interactions) with mean
+/// ± std bands over seeds, one colour per config, draw the planner share
+/// over training, and write a table of success at fixed budgets, env steps
+/// to 50 % and 80 % success, wall-clock, updates per env step and the final
+/// planner share. With `--from`, train nothing and read the runs under each
+/// directory instead.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config files or preset names.
-    #[arg(required = true)]
+    /// Config files or preset names; with `--from`, the names of the
+    /// configs to plot (default: every config found).
+    #[arg(required_unless_present = "from")]
     pub configs: Vec<String>,
     /// Seeds per config (0, 1, ..., N-1).
     #[arg(long, default_value_t = 4)]
     pub seeds: u64,
-    /// Output directory (runs go to `<out>/<name>/<seed>`).
+    /// Output directory (runs go to `<out>/<name>/<seed>`; the figures and
+    /// the table to `<out>/<stem>.*`).
     #[arg(long, default_value = "runs/compare")]
     pub out: PathBuf,
     /// Processes at once (default: the number of cores).
@@ -33,6 +41,18 @@ pub struct Args {
     /// Only plot runs that already exist (train nothing).
     #[arg(long)]
     pub plot_only: bool,
+    /// Plot the runs `<DIR>/<config>/<seed>/` (their `eval.csv` and
+    /// `episodes.csv`) instead of training; repeat for one row per task.
+    #[arg(long, value_name = "DIR")]
+    pub from: Vec<PathBuf>,
+    /// File stem of the outputs: `<stem>.{png,svg,md}` and
+    /// `<stem>-planner-share.{png,svg}`.
+    #[arg(long, default_value = "compare")]
+    pub stem: String,
+    /// Env steps per block of the planner-share curve and of the final
+    /// planner share in the table.
+    #[arg(long, default_value_t = 10_000)]
+    pub block: u64,
 }
 
 /// Runs the command.
@@ -40,73 +60,116 @@ pub fn run(args: Args) -> Result<()> {
     if args.seeds == 0 {
         return super::usage("--seeds must be at least 1");
     }
-    let mut names = Vec::new();
-    let mut totals = Vec::new();
-    for spec in &args.configs {
-        let c = load(spec)?;
-        totals.push(args.total_env_steps.unwrap_or(c.schedule.total_env_steps));
-        names.push(c.name);
+    if args.block == 0 {
+        return super::usage("--block must be at least 1 env step");
     }
-    if !args.plot_only {
-        let jobs = args
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-            .max(1);
-        let mut queue = Vec::new();
-        for (spec, name) in args.configs.iter().zip(&names) {
-            for seed in 0..args.seeds {
-                queue.push((
-                    spec.clone(),
-                    seed,
-                    args.out.join(name).join(seed.to_string()),
+    let mut tasks = if args.from.is_empty() {
+        let mut names = Vec::new();
+        for spec in &args.configs {
+            names.push(load(spec)?.name);
+        }
+        if !args.plot_only {
+            let jobs = args
+                .jobs
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+                .max(1);
+            let mut queue = Vec::new();
+            for (spec, name) in args.configs.iter().zip(&names) {
+                for seed in 0..args.seeds {
+                    queue.push((
+                        spec.clone(),
+                        seed,
+                        args.out.join(name).join(seed.to_string()),
+                    ));
+                }
+            }
+            run_all(queue, jobs, args.total_env_steps)?;
+        }
+        vec![TaskRuns::read_named(&args.out, &names, args.seeds)?]
+    } else {
+        let mut tasks = args
+            .from
+            .iter()
+            .map(|d| TaskRuns::read_dir(d))
+            .collect::<Result<Vec<_>>>()?;
+        if !args.configs.is_empty() {
+            for t in &mut tasks {
+                t.configs.retain(|c| args.configs.contains(&c.name));
+            }
+            tasks.retain(|t| !t.configs.is_empty());
+            if tasks.is_empty() {
+                return super::usage(format!(
+                    "none of the configs {:?} has runs under the --from directories",
+                    args.configs
                 ));
             }
         }
-        run_all(queue, jobs, args.total_env_steps)?;
-    }
-    let mut bands = Vec::new();
-    let mut table = String::from("| config | ");
-    let budgets: Vec<f64> = [0.25, 0.5, 0.75, 1.0]
+        tasks
+    };
+    assign_colours(&mut tasks);
+    report(&tasks, &args.out, &args.stem, args.block as f64)
+}
+
+/// Draws `<out>/<stem>.{png,svg}` (success), `<out>/<stem>-planner-share`
+/// (when a config used the planner) and writes and prints the table.
+fn report(tasks: &[TaskRuns], out: &Path, stem: &str, block: f64) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let success = BandGrid {
+        rows: tasks
+            .iter()
+            .map(|t| {
+                CurveKind::ALL
+                    .iter()
+                    .map(|&kind| Panel {
+                        title: format!(
+                            "{}: {}, mean ± std over {}",
+                            t.title,
+                            kind.title(),
+                            match t.max_seeds() {
+                                1 => "1 seed".to_string(),
+                                n => format!("{n} seeds"),
+                            }
+                        ),
+                        x_desc: kind.x_desc(),
+                        y_desc: "success rate",
+                        y_range: Some((0.0, 1.02)),
+                        bands: t.configs.iter().map(|c| c.success_band(kind)).collect(),
+                    })
+                    .collect()
+            })
+            .collect(),
+    };
+    let mut written = save_both(&out.join(stem), &success)?.to_vec();
+    let shares: Vec<Panel> = tasks
         .iter()
-        .map(|f| f * totals.iter().copied().max().unwrap_or(1) as f64)
+        .filter_map(|t| {
+            let bands: Vec<_> = t
+                .configs
+                .iter()
+                .filter_map(|c| c.planner_share_band(block))
+                .collect();
+            (!bands.is_empty()).then(|| Panel {
+                title: format!("{}: share of actions sent to the planner", t.title),
+                x_desc: "environment steps",
+                y_desc: "planner share (training)",
+                y_range: Some((0.0, 1.02)),
+                bands,
+            })
+        })
         .collect();
-    table += &budgets
-        .iter()
-        .map(|b| format!("success @ {}", human_steps(*b)))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    table += " |\n|---|";
-    table += &"---|".repeat(budgets.len());
-    table += "\n";
-    for name in &names {
-        let curves: Vec<Vec<(f64, f64)>> = (0..args.seeds)
-            .map(|s| read_curve(&args.out.join(name).join(s.to_string())))
-            .collect::<Result<_>>()?;
-        let band = mean_std_band(name, &curves);
-        table += &format!("| {name} |");
-        for b in &budgets {
-            let at: Vec<f64> = curves.iter().filter_map(|c| value_at(c, *b)).collect();
-            table += &match summarize(&at) {
-                Some((m, sd)) => format!(" {m:.2} ± {sd:.2} (n={}) |", at.len()),
-                None => " – |".to_string(),
-            };
-        }
-        table += "\n";
-        bands.push(band);
+    if !shares.is_empty() {
+        let grid = BandGrid { rows: vec![shares] };
+        written.extend(save_both(
+            &out.join(format!("{stem}-planner-share")),
+            &grid,
+        )?);
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let plots = save_both(
-        &args.out.join("compare"),
-        &SuccessCurves {
-            title: &format!("success rate, mean ± std over {} seeds", args.seeds),
-            bands: &bands,
-        },
-    )?;
-    let md = args.out.join("compare.md");
+    let table = summary_table(tasks, block);
+    let md = out.join(format!("{stem}.md"));
     std::fs::write(&md, &table).with_context(|| format!("writing {}", md.display()))?;
     print!("{table}");
-    eprintln!("plot: {} and {}", plots[0].display(), plots[1].display());
+    let list: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+    eprintln!("table: {}; plots: {}", md.display(), list.join(", "));
     Ok(())
 }
 
@@ -176,84 +239,4 @@ fn run_all(queue: Vec<(String, u64, PathBuf)>, jobs: usize, total: Option<u64>) 
         );
     }
     Ok(())
-}
-
-fn read_curve(run_dir: &Path) -> Result<Vec<(f64, f64)>> {
-    let evals: Vec<EvalRecord> = MetricsLog::new(run_dir, "eval").read()?;
-    Ok(evals
-        .iter()
-        .map(|e| (e.env_steps as f64, e.stochastic.success_rate))
-        .collect())
-}
-
-/// Linear interpolation of a curve at `x`; `None` beyond its last point.
-fn value_at(curve: &[(f64, f64)], x: f64) -> Option<f64> {
-    let last = curve.last()?;
-    if x > last.0 + 1e-9 {
-        return None;
-    }
-    let i = curve.iter().position(|p| p.0 >= x)?;
-    if i == 0 {
-        return Some(curve[0].1);
-    }
-    let (a, b) = (curve[i - 1], curve[i]);
-    let t = if b.0 > a.0 {
-        (x - a.0) / (b.0 - a.0)
-    } else {
-        1.0
-    };
-    Some(a.1 + t * (b.1 - a.1))
-}
-
-fn summarize(v: &[f64]) -> Option<(f64, f64)> {
-    if v.is_empty() {
-        return None;
-    }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n;
-    Some((m, var.sqrt()))
-}
-
-/// Mean ± std across seeds on the union of the seeds' evaluation steps,
-/// up to the shortest run.
-fn mean_std_band(name: &str, curves: &[Vec<(f64, f64)>]) -> Band {
-    let end = curves
-        .iter()
-        .filter_map(|c| c.last().map(|p| p.0))
-        .fold(f64::INFINITY, f64::min);
-    let mut xs: Vec<f64> = curves
-        .iter()
-        .flat_map(|c| c.iter().map(|p| p.0))
-        .filter(|x| *x <= end)
-        .collect();
-    xs.sort_by(f64::total_cmp);
-    xs.dedup_by(|a, b| (*a - *b).abs() < 1.0);
-    let points = xs
-        .into_iter()
-        .filter_map(|x| {
-            let vals: Vec<f64> = curves.iter().filter_map(|c| value_at(c, x)).collect();
-            summarize(&vals).map(|(m, sd)| (x, m, (m - sd).max(0.0), (m + sd).min(1.0)))
-        })
-        .collect();
-    Band {
-        label: name.to_string(),
-        points,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn interpolation_and_bands() {
-        let a = vec![(0.0, 0.0), (10.0, 1.0)];
-        let b = vec![(0.0, 0.0), (5.0, 0.0), (10.0, 0.0)];
-        assert_eq!(value_at(&a, 5.0), Some(0.5));
-        assert_eq!(value_at(&a, 11.0), None);
-        let band = mean_std_band("x", &[a, b]);
-        let mid = band.points.iter().find(|p| p.0 == 5.0).unwrap();
-        assert!((mid.1 - 0.25).abs() < 1e-12 && (mid.3 - 0.5).abs() < 1e-12);
-    }
 }

@@ -4,12 +4,16 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
+use crate::coverage::{CellCounts, CELLS_FILE};
 use crate::plots::{save_both, Exploration};
 
-/// Plot the end-effector positions each run visited in its first N env
-/// steps, runs side by side (`end_effector.csv` of each run directory), and
-/// print how much of the plane each covered: one JSON line per run with
-/// the number of `--cell`-sized squares its end effector entered.
+/// Plot where the end effector of each run went in its first N env steps,
+/// runs side by side, and print how much of the plane each covered: one
+/// JSON line per run with the number of `--cell`-sized squares its end
+/// effector entered. A run directory holds the trace (`end_effector.csv`,
+/// written by `waymaker train`) or its cell counts
+/// (`end_effector_cells.csv`, written by `--cells-to` and committed under
+/// `docs/results/` in place of the trace).
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Run directories.
@@ -21,9 +25,14 @@ pub struct Args {
     /// Output stem (PNG and SVG are written).
     #[arg(long, default_value = "exploration")]
     pub out: PathBuf,
-    /// Side of the grid squares that measure coverage, in metres.
+    /// Side of the grid squares that measure coverage, in metres (a whole
+    /// multiple of the 0.01 m cells that are stored and drawn).
     #[arg(long, default_value_t = 0.02)]
     pub cell: f64,
+    /// Also write the run's cell counts to this file (one run directory
+    /// only), the compact form of its trace that `explore` reads back.
+    #[arg(long, value_name = "FILE")]
+    pub cells_to: Option<PathBuf>,
 }
 
 /// Runs the command.
@@ -31,61 +40,40 @@ pub fn run(args: Args) -> Result<()> {
     if !(args.cell.is_finite() && args.cell > 0.0) {
         return super::usage("--cell must be a positive length in metres");
     }
+    if args.cells_to.is_some() && args.run_dirs.len() != 1 {
+        return super::usage("--cells-to takes exactly one run directory");
+    }
     let mut panels = Vec::new();
+    let mut configs: Vec<String> = Vec::new();
     for dir in &args.run_dirs {
-        let path = dir.join("end_effector.csv");
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| waymaker::Error::io(&path, e))
-            .context("a run directory written by `waymaker train` is expected")?;
-        let mut pts = Vec::new();
-        for (i, line) in text.lines().enumerate().skip(1) {
-            let f: Vec<&str> = line.split(',').collect();
-            let parse = |s: &str| s.trim().parse::<f64>();
-            match (
-                f.first().map(|s| parse(s)),
-                f.get(1).map(|s| parse(s)),
-                f.get(2).map(|s| parse(s)),
-            ) {
-                (Some(Ok(step)), Some(Ok(x)), Some(Ok(y))) => {
-                    if step <= args.steps as f64 {
-                        pts.push((x, y));
-                    }
-                }
-                _ => {
-                    return Err(waymaker::Error::model(
-                        path.display().to_string(),
-                        format!("line {}", i + 1),
-                        "expected `env_step,x,y`",
-                    )
-                    .into())
-                }
-            }
-        }
+        let counts = run_cells(dir, args.steps)?;
+        let coverage = counts.coarsen(args.cell)?;
         let label = dir
             .parent()
             .and_then(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| dir.display().to_string());
-        panels.push((label, pts));
-    }
-    for (label, pts) in &panels {
-        let cells: std::collections::HashSet<(i64, i64)> = pts
-            .iter()
-            .map(|&(x, y)| {
-                (
-                    (x / args.cell).floor() as i64,
-                    (y / args.cell).floor() as i64,
-                )
-            })
-            .collect();
+        // One colour per config, whatever the seed.
+        let colour = match configs.iter().position(|c| *c == label) {
+            Some(i) => i,
+            None => {
+                configs.push(label.clone());
+                configs.len() - 1
+            }
+        };
         let line = serde_json::json!({
-            "run": label,
+            "run": super::run_label(dir),
             "env_steps": args.steps,
-            "points": pts.len(),
+            "points": counts.total(),
             "cell_m": args.cell,
-            "cells_visited": cells.len(),
+            "cells_visited": coverage.visits.len(),
         });
         println!("{line}");
+        if let Some(path) = &args.cells_to {
+            counts.write(path)?;
+            eprintln!("wrote {}", path.display());
+        }
+        panels.push((super::run_label(dir), colour, counts));
     }
     let files = save_both(
         &args.out,
@@ -96,4 +84,30 @@ pub fn run(args: Args) -> Result<()> {
     )?;
     eprintln!("wrote {} and {}", files[0].display(), files[1].display());
     Ok(())
+}
+
+/// The cell counts of a run's first `steps` env steps, from its trace or,
+/// without one, from its stored counts (which must cover exactly `steps`).
+fn run_cells(dir: &std::path::Path, steps: u64) -> Result<CellCounts> {
+    let trace = dir.join("end_effector.csv");
+    if trace.exists() {
+        return CellCounts::from_trace(&trace, steps);
+    }
+    let cells = dir.join(CELLS_FILE);
+    if !cells.exists() {
+        anyhow::bail!(
+            "{}: neither end_effector.csv nor {CELLS_FILE} (a run directory written by `waymaker train` is expected)",
+            dir.display()
+        );
+    }
+    let counts =
+        CellCounts::read(&cells).with_context(|| format!("reading {}", cells.display()))?;
+    if counts.env_steps != steps {
+        anyhow::bail!(
+            "{}: counts the first {} env steps, not the {steps} asked for (--steps)",
+            cells.display(),
+            counts.env_steps
+        );
+    }
+    Ok(counts)
 }

@@ -345,8 +345,9 @@ fn figure<'a>(
     block: u64,
 ) -> RunInspection<'a> {
     let x = |b: u64| ((b as f64) + 0.5) * block as f64;
-    let series = |label: &str, f: &dyn Fn(&Totals) -> f64| Band {
+    let series = |colour: usize, label: &str, f: &dyn Fn(&Totals) -> f64| Band {
         label: label.to_string(),
+        colour,
         points: blocks
             .iter()
             .map(|(b, t)| {
@@ -363,11 +364,11 @@ fn figure<'a>(
             .map(|(l, c)| (l.to_string(), c))
             .collect(),
         shares: vec![
-            series("planner share of actions", &|t| t.planner_share()),
-            series("planner failures (of planner actions)", &|t| {
+            series(0, "planner share of actions", &|t| t.planner_share()),
+            series(1, "planner failures (of planner actions)", &|t| {
                 t.failure_share()
             }),
-            series("training success", &|t| t.success_rate()),
+            series(2, "training success", &|t| t.success_rate()),
         ],
     }
 }

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use waymaker::experiment::{load_policy, EvalMode};
+use waymaker::experiment::{load_policy, EvalMode, LoadedPolicy};
 use waymaker_rapier::render::{EpisodeFrame, EpisodeRecorder};
 use waymaker_rapier::PlanarTask;
 
@@ -28,6 +28,11 @@ pub struct Args {
     /// `render-<run>-<seed>` in the current directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Render the first successful episode among this many (seeds `--seed`,
+    /// `--seed + 1`, …); fails if none of them succeeds. Default: render the
+    /// episode of `--seed` whatever its outcome.
+    #[arg(long, value_name = "EPISODES")]
+    pub successful: Option<u64>,
 }
 
 /// `--mode` on the command line.
@@ -63,15 +68,28 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&args.run_dir));
-    let out = render_run(
-        &args.run_dir,
+    if args.successful == Some(0) {
+        return super::usage("--successful needs at least 1 episode to try");
+    }
+    let mut policy = load_policy(&args.run_dir)?;
+    let tries = args.successful.unwrap_or(1);
+    for seed in args.seed..args.seed + tries {
+        let (recorder, success) = record_episode(&mut policy, seed, args.mode.into())?;
+        if success || args.successful.is_none() {
+            let out = write_pictures(&recorder, args.frames, &out_dir)?;
+            eprintln!(
+                "episode seed {seed} ({}): wrote {} (and .svg, episode.png/.svg)",
+                if success { "success" } else { "no success" },
+                out.display()
+            );
+            return Ok(());
+        }
+    }
+    anyhow::bail!(
+        "none of the {tries} episodes (seeds {}..{}) succeeded; try more with a larger --successful",
         args.seed,
-        args.frames,
-        args.mode.into(),
-        &out_dir,
-    )?;
-    eprintln!("wrote {} (and .svg, episode.png/.svg)", out.display());
-    Ok(())
+        args.seed + tries
+    )
 }
 
 /// Renders one episode of the run in `run_dir`, its policy acting in `mode`,
@@ -87,6 +105,18 @@ pub fn render_run(
     out_dir: &Path,
 ) -> Result<PathBuf> {
     let mut policy = load_policy(run_dir)?;
+    let (recorder, _) = record_episode(&mut policy, seed, mode)?;
+    write_pictures(&recorder, frames, out_dir)
+}
+
+/// Plays one episode (reset with `seed`) and records every executed state,
+/// marked by the route of the action that reached it, and the planner's
+/// targets; returns the recording and whether the episode succeeded.
+fn record_episode(
+    policy: &mut LoadedPolicy,
+    seed: u64,
+    mode: EvalMode,
+) -> Result<(EpisodeRecorder, bool)> {
     let mut env = policy.build_env()?;
     let Some(spec) = env
         .simulator()
@@ -102,8 +132,10 @@ pub fn render_run(
     let dof = env.simulator().dof();
     let mut recorder = EpisodeRecorder::new(&spec);
     let mut obs = env.reset(seed);
-    let frame = |q: &[f64], o: &[f64]| EpisodeFrame::from_observation(dof, q, o);
-    recorder.record_frame(frame(&env.simulator().joint_positions(), &obs)?);
+    let frame = |q: &[f64], o: &[f64], by_planner: bool| {
+        EpisodeFrame::from_observation(dof, q, o).map(|f| EpisodeFrame { by_planner, ..f })
+    };
+    recorder.record_frame(frame(&env.simulator().joint_positions(), &obs, false)?);
     let agent = policy.agent_mut();
     loop {
         let step = env.step(&agent.act(&obs, mode.explore()))?;
@@ -112,21 +144,28 @@ pub fn render_run(
                 recorder.add_target(target.clone());
             }
         }
+        let by_planner = step.info.planned;
         if step.info.samples.is_empty() {
             recorder.record_frame(frame(
                 &env.simulator().joint_positions(),
                 &step.observation,
+                by_planner,
             )?);
         } else {
             for s in &step.info.samples {
-                recorder.record_frame(frame(&s.joint_positions, &s.observation)?);
+                recorder.record_frame(frame(&s.joint_positions, &s.observation, by_planner)?);
             }
         }
         obs = step.observation;
         if step.terminated || step.truncated {
-            break;
+            return Ok((recorder, step.info.success));
         }
     }
+}
+
+/// Writes the filmstrip and the whole-episode picture; returns the
+/// filmstrip PNG path.
+fn write_pictures(recorder: &EpisodeRecorder, frames: usize, out_dir: &Path) -> Result<PathBuf> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let png = out_dir.join("filmstrip.png");
     recorder.render_filmstrip(&png, frames)?;

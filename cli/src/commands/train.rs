@@ -95,6 +95,7 @@ pub fn plot_learning_curve(run_dir: &Path) -> Result<[PathBuf; 2]> {
         .unwrap_or_else(|| "run".into());
     let band = |mode: EvalMode, value: fn(&EvalSummary) -> (f64, f64, f64)| Band {
         label: format!("{label}, {}", mode_name(mode)),
+        colour: EvalMode::BOTH.iter().position(|&m| m == mode).unwrap_or(0),
         points: evals
             .iter()
             .map(|e| {

@@ -1,7 +1,9 @@
 //! Rendering of episodes to SVG or PNG (chosen by the file extension): the
 //! table, the target region, obstacles, goal, object, the arm, the
-//! end-effector trace and planner target configurations as ghost arms (the
-//! paper's Fig. 4), as one picture or as a filmstrip of several frames.
+//! end-effector trace (coloured by the route of the action that moved it:
+//! direct step or planner path) and planner target configurations as ghost
+//! arms (the paper's Fig. 4), as one picture or as a filmstrip of several
+//! frames.
 //!
 //! ```no_run
 //! use waymaker::Simulator;
@@ -42,6 +44,10 @@ pub struct EpisodeFrame {
     pub goal: [f64; 2],
     /// End-effector position.
     pub end_effector: [f64; 2],
+    /// Whether a planner action moved the arm into this state (a direct
+    /// step otherwise); the trace is coloured by it.
+    #[serde(default)]
+    pub by_planner: bool,
 }
 
 impl EpisodeFrame {
@@ -69,6 +75,7 @@ impl EpisodeFrame {
             object,
             goal: [observation[base], observation[base + 1]],
             end_effector: [observation[base + 2], observation[base + 3]],
+            by_planner: false,
         })
     }
 }
@@ -85,6 +92,10 @@ pub struct EpisodeRecorder {
     pub frames: Vec<EpisodeFrame>,
     /// Planner target configurations (ghost arms).
     pub targets: Vec<Vec<f64>>,
+    /// The frame at which each of `targets` was set (a panel shows only the
+    /// targets set up to its frame); targets beyond its length show in
+    /// every panel.
+    target_frames: Vec<usize>,
     /// Picture size of one panel in pixels.
     pub panel_size: (u32, u32),
 }
@@ -106,6 +117,7 @@ impl EpisodeRecorder {
             goal_radius: spec.success_threshold,
             frames: Vec::new(),
             targets: Vec::new(),
+            target_frames: Vec::new(),
             panel_size: (640, 640),
         }
     }
@@ -117,6 +129,7 @@ impl EpisodeRecorder {
             object: task.object_position(),
             goal: task.goal(),
             end_effector: task.end_effector_xy(),
+            by_planner: false,
         });
     }
 
@@ -125,8 +138,12 @@ impl EpisodeRecorder {
         self.frames.push(frame);
     }
 
-    /// Adds a planner target configuration (drawn as a ghost arm).
+    /// Adds a planner target configuration (drawn as a ghost arm), set at
+    /// the last recorded frame.
     pub fn add_target(&mut self, q: Vec<f64>) {
+        // `targets` is public: targets set without a frame show from the start.
+        self.target_frames.resize(self.targets.len(), 0);
+        self.target_frames.push(self.frames.len().saturating_sub(1));
         self.targets.push(q);
     }
 
@@ -262,23 +279,32 @@ impl EpisodeRecorder {
             RGBColor(20, 20, 20).stroke_width(2),
         ))?;
 
-        // Ghost arms of the planner targets.
-        for t in &self.targets {
-            if t.len() == self.arm.dof() {
+        // Ghost arms of the planner targets set so far.
+        for (i, t) in self.targets.iter().enumerate() {
+            let set_at = self.target_frames.get(i).copied().unwrap_or(0);
+            if t.len() == self.arm.dof() && set_at <= frame {
                 self.draw_arm(plot, t, RGBColor(150, 90, 40).mix(0.35), scale)?;
             }
         }
 
-        // End-effector trace up to this frame.
-        let trace: Vec<(f64, f64)> = self.frames[..=frame]
-            .iter()
-            .map(|f| (f.end_effector[0], f.end_effector[1]))
-            .collect();
-        if trace.len() >= 2 {
+        // End-effector trace up to this frame, one piece per run of frames
+        // reached by the same route.
+        let mut start = 0;
+        while start < frame {
+            let by_planner = self.frames[start + 1].by_planner;
+            let mut end = start + 1;
+            while end < frame && self.frames[end + 1].by_planner == by_planner {
+                end += 1;
+            }
+            let piece: Vec<(f64, f64)> = self.frames[start..=end]
+                .iter()
+                .map(|f| (f.end_effector[0], f.end_effector[1]))
+                .collect();
             plot.draw(&PathElement::new(
-                trace,
-                RGBColor(220, 70, 60).mix(0.8).stroke_width(2),
+                piece,
+                route_colour(by_planner).mix(0.85).stroke_width(3),
             ))?;
+            start = end;
         }
 
         // Object.
@@ -308,6 +334,32 @@ impl EpisodeRecorder {
             (scale(self.arm.link_radius) * 0.9) as i32 + 1,
             RGBColor(220, 70, 60).filled(),
         ))?;
+
+        // Which frame, and the key of the trace's colours.
+        let font = ("sans-serif", 18).into_font();
+        let route = if frame == 0 {
+            "start"
+        } else if current.by_planner {
+            "planner path"
+        } else {
+            "direct step"
+        };
+        area.draw_text(
+            &format!("frame {frame}: {route}"),
+            &font.color(&RGBColor(30, 30, 30)),
+            (14, 12),
+        )?;
+        for (k, (label, by_planner)) in [("direct steps", false), ("planner paths", true)]
+            .iter()
+            .enumerate()
+        {
+            let y = h as i32 - 40 + 20 * k as i32;
+            area.draw(&PathElement::new(
+                vec![(14, y), (40, y)],
+                route_colour(*by_planner).stroke_width(3),
+            ))?;
+            area.draw_text(label, &font.color(&RGBColor(30, 30, 30)), (46, y - 9))?;
+        }
         Ok(())
     }
 
@@ -341,6 +393,15 @@ impl EpisodeRecorder {
             RGBColor(30, 30, 30).filled(),
         ))?;
         Ok(())
+    }
+}
+
+/// The colour of the end-effector trace reached by each route.
+fn route_colour(by_planner: bool) -> RGBColor {
+    if by_planner {
+        RGBColor(120, 60, 170)
+    } else {
+        RGBColor(220, 70, 60)
     }
 }
 
