@@ -39,6 +39,18 @@ fn waymaker(args: &[&str], cwd: &Path) -> Output {
         .expect("the binary runs")
 }
 
+/// Runs the binary and asserts that it succeeded, showing its stderr if not.
+fn succeeds(args: &[&str], cwd: &Path) -> Output {
+    let out = waymaker(args, cwd);
+    assert!(
+        out.status.success(),
+        "waymaker {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn write_config(dir: &Path, name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -57,12 +69,7 @@ fn rows(path: &Path) -> Vec<String> {
 fn a_short_train_run_writes_metrics_checkpoint_and_plot() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write_config(dir.path(), "point.toml", POINT);
-    let out = waymaker(&["train", &cfg, "--quiet", "--out", "run"], dir.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(&["train", &cfg, "--quiet", "--out", "run"], dir.path());
     let run = dir.path().join("run");
     for f in [
         "config.toml",
@@ -276,14 +283,9 @@ fn sigint_during_training_leaves_a_loadable_checkpoint() {
         state["episode_rows"].as_u64().unwrap()
     );
     // The checkpoint loads: evaluation and resume both work from it.
-    let out = waymaker(&["eval", "run", "--episodes", "2"], dir.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(&["eval", "run", "--episodes", "2"], dir.path());
     let more = (steps + 500).to_string();
-    let out = waymaker(
+    succeeds(
         &[
             "train",
             "--quiet",
@@ -293,11 +295,6 @@ fn sigint_during_training_leaves_a_loadable_checkpoint() {
             &more,
         ],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
 }
 
@@ -366,7 +363,7 @@ fn compare_trains_every_config_and_seed_and_plots_them() {
             "type = \"never_plan\"",
         ),
     );
-    let out = waymaker(
+    let out = succeeds(
         &[
             "compare",
             &a,
@@ -379,11 +376,6 @@ fn compare_trains_every_config_and_seed_and_plots_them() {
             "600",
         ],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let cmp = dir.path().join("cmp");
     for run in ["a/0", "a/1", "b/0", "b/1"] {
@@ -412,7 +404,7 @@ fn compare_trains_every_config_and_seed_and_plots_them() {
             std::fs::copy(cmp.join(run).join(f), kept.join(run).join(f)).unwrap();
         }
     }
-    let out = waymaker(
+    let out = succeeds(
         &[
             "compare",
             "--from",
@@ -423,11 +415,6 @@ fn compare_trains_every_config_and_seed_and_plots_them() {
             "fig3",
         ],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(String::from_utf8_lossy(&out.stdout), table);
     for f in ["fig3.png", "fig3.svg", "fig3.md", "fig3-planner-share.svg"] {
@@ -466,14 +453,9 @@ fn explore_and_render_draw_runs() {
             .status
             .success()
     );
-    let out = waymaker(
+    let out = succeeds(
         &["explore", "p", "p", "--steps", "1000", "--out", "ex"],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     assert!(dir.path().join("ex.png").exists() && dir.path().join("ex.svg").exists());
     // One coverage line per run; the same run twice covers the same cells.
@@ -489,7 +471,7 @@ fn explore_and_render_draw_runs() {
     assert_eq!(out.status.code(), Some(2));
     // The cell counts stand in for the trace, at the same coverage.
     std::fs::create_dir_all(dir.path().join("kept/p")).unwrap();
-    let out = waymaker(
+    succeeds(
         &[
             "explore",
             "p",
@@ -502,19 +484,9 @@ fn explore_and_render_draw_runs() {
         ],
         dir.path(),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = waymaker(
+    let out = succeeds(
         &["explore", "kept/p", "--steps", "1000", "--out", "ex3"],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let line: serde_json::Value =
         serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
@@ -526,7 +498,7 @@ fn explore_and_render_draw_runs() {
     let out = waymaker(&["render", "p"], dir.path());
     assert_eq!(out.status.code(), Some(2));
     // A rapier task renders a filmstrip.
-    let out = waymaker(
+    succeeds(
         &[
             "train",
             "reacher-4obs-sac",
@@ -538,19 +510,11 @@ fn explore_and_render_draw_runs() {
         ],
         dir.path(),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = waymaker(
+    let out = waymaker(&["render", "r", "--successful", "0"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    succeeds(
         &["render", "r", "--frames", "4", "--out", "film"],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     for f in [
         "filmstrip.png",
@@ -584,12 +548,7 @@ fn snapshot(dir: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8
 /// Trains the point robot into `dir/run` and returns the run directory.
 fn train_point(dir: &Path) -> std::path::PathBuf {
     let cfg = write_config(dir, "point.toml", POINT);
-    let out = waymaker(&["train", &cfg, "--quiet", "--out", "run"], dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(&["train", &cfg, "--quiet", "--out", "run"], dir);
     let run = dir.join("run");
     assert!(
         run.join("checkpoint/manifest.json").exists(),
@@ -723,14 +682,9 @@ fn inspect_summarizes_a_run_without_changing_it() {
     let dir = tempfile::tempdir().unwrap();
     let run = train_point(dir.path());
     let before = snapshot(&run);
-    let out = waymaker(
+    let out = succeeds(
         &["inspect", "run", "--block", "200", "--out", "fig"],
         dir.path(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8_lossy(&out.stdout);
     for key in [
