@@ -388,6 +388,45 @@ fn an_invalid_target_is_projected_to_the_nearest_valid_goal() {
     assert_eq!(env.counters().targets_adjusted, 1);
 }
 
+#[test]
+fn a_projection_that_finds_nothing_can_fall_back_to_backing_off() {
+    // g = (0, 0) is 0.2 deep in the wall: a 0.1 rad ball around it holds no
+    // valid state, so projection alone fails; with `then_back_off` the
+    // goal is the valid point of the line back toward q nearest g, in steps
+    // of 0.05.
+    for then_back_off in [false, true] {
+        let settings = AugmentedEnvSettings {
+            invalid_target: InvalidTargetHandling::Project {
+                max_distance: 0.1,
+                rings: 2,
+                samples_per_ring: 16,
+                then_back_off,
+            },
+            ..Default::default()
+        };
+        let mut env = env_with(
+            sim_at([-0.5, 0.0]),
+            Box::new(StraightLinePlanner),
+            Box::new(NormThreshold { eta: 0.1 }),
+            settings,
+        );
+        env.reset(1);
+        let s = env.step(&[0.25, 0.0]).unwrap();
+        assert_eq!(s.info.planner_failed, !then_back_off, "{then_back_off}");
+        if then_back_off {
+            let g = s.info.target.clone().unwrap();
+            assert!(
+                g[0] < -0.2 + 1e-9 && g[0] > -0.25 - 1e-9 && g[1] == 0.0,
+                "{g:?}"
+            );
+            assert!(close(&q(&env), &g, 1e-12));
+        } else {
+            assert_eq!(s.info.planner_status, Some(PlannerStatus::InvalidGoal));
+            assert!(close(&q(&env), &[-0.5, 0.0], 1e-12));
+        }
+    }
+}
+
 fn distance_to(a: &[f64], b: &[f64]) -> f64 {
     crate::space::distance(a, b)
 }

@@ -27,6 +27,13 @@ pub enum InvalidTargetHandling {
         rings: usize,
         /// Random candidates per ball.
         samples_per_ring: usize,
+        /// When no candidate in any ball is valid, fall back to MoPA-RL's
+        /// back-off: the valid state on the line from `g` toward `q`
+        /// nearest `g`, in steps of `max_distance / rings`, so that a
+        /// target deep inside an obstacle region still moves the arm as far
+        /// toward it as the line allows. Off by default.
+        #[serde(default)]
+        then_back_off: bool,
     },
     /// Move `g` back toward `q` by `step` (L-infinity, rad) per try, up to
     /// `max_tries` tries, as MoPA-RL does (0.04 rad, 100 tries in 2-D).
@@ -47,6 +54,7 @@ impl Default for InvalidTargetHandling {
             max_distance: 0.6,
             rings: 12,
             samples_per_ring: 32,
+            then_back_off: false,
         }
     }
 }
@@ -66,6 +74,7 @@ impl InvalidTargetHandling {
                 max_distance,
                 rings,
                 samples_per_ring,
+                ..
             } => {
                 if !crate::error::is_positive(max_distance) {
                     return err("max_distance", "expected a finite value > 0 (rad)");
@@ -114,17 +123,28 @@ impl InvalidTargetHandling {
                 max_distance,
                 rings,
                 samples_per_ring,
-            } => nearest_valid(
-                checker,
-                limits,
-                target,
-                Some(q),
-                max_distance,
-                rings,
-                samples_per_ring,
-                |_| true,
-                rng,
-            ),
+                then_back_off,
+            } => {
+                let (goal, tried) = nearest_valid(
+                    checker,
+                    limits,
+                    target,
+                    Some(q),
+                    max_distance,
+                    rings,
+                    samples_per_ring,
+                    |_| true,
+                    rng,
+                );
+                if goal.is_some() || !then_back_off {
+                    return (goal, tried);
+                }
+                let step = max_distance / rings as f64;
+                let norm = linf_norm(&target.iter().zip(q).map(|(g, s)| g - s).collect::<Vec<_>>());
+                let tries = (norm / step).ceil() as usize;
+                let (goal, more) = back_off(checker, q, target, step, tries.max(1));
+                (goal, tried + more)
+            }
         }
     }
 }
