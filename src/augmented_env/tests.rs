@@ -127,6 +127,17 @@ fn the_planner_is_called_only_when_the_straight_line_is_blocked() {
     assert_eq!(env.counters().straight_line_actions, 1);
 }
 
+/// The point robot at (-0.5, 0) in front of the wall, straight-line
+/// planner, planning above 0.1.
+fn wall_env(settings: AugmentedEnvSettings) -> AugmentedEnv {
+    env_with(
+        sim_at([-0.5, 0.0]),
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        settings,
+    )
+}
+
 #[test]
 fn an_invalid_target_backs_off_toward_q() {
     let settings = AugmentedEnvSettings {
@@ -136,12 +147,7 @@ fn an_invalid_target_backs_off_toward_q() {
         },
         ..Default::default()
     };
-    let mut env = env_with(
-        sim_at([-0.5, 0.0]),
-        Box::new(StraightLinePlanner),
-        Box::new(NormThreshold { eta: 0.1 }),
-        settings,
-    );
+    let mut env = wall_env(settings);
     env.reset(1);
     // g = (0, 0) is inside the wall [-0.2, 0.2] x [-0.5, 0.5].
     let s = env.step(&[0.25, 0.0]).unwrap();
@@ -166,12 +172,7 @@ fn an_invalid_target_fails_when_back_off_is_off_or_exhausted() {
             invalid_target: handling,
             ..Default::default()
         };
-        let mut env = env_with(
-            sim_at([-0.5, 0.0]),
-            Box::new(StraightLinePlanner),
-            Box::new(NormThreshold { eta: 0.1 }),
-            settings,
-        );
+        let mut env = wall_env(settings);
         env.reset(1);
         let s = env.step(&[0.25, 0.0]).unwrap();
         assert!(s.info.planner_failed);
@@ -404,12 +405,7 @@ fn a_projection_that_finds_nothing_can_fall_back_to_backing_off() {
             },
             ..Default::default()
         };
-        let mut env = env_with(
-            sim_at([-0.5, 0.0]),
-            Box::new(StraightLinePlanner),
-            Box::new(NormThreshold { eta: 0.1 }),
-            settings,
-        );
+        let mut env = wall_env(settings);
         env.reset(1);
         let s = env.step(&[0.25, 0.0]).unwrap();
         assert_eq!(s.info.planner_failed, !then_back_off, "{then_back_off}");
