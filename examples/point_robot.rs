@@ -25,7 +25,7 @@ fn main() -> waymaker::Result<()> {
     for episode in 0..20 {
         let mut obs = env.reset(episode);
         loop {
-            let step = env.step(&agent.act(&obs, true))?;
+            let step = env.step(&agent.act(&obs, true)?)?;
             actions += 1;
             if step.info.planned {
                 planned += 1;

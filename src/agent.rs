@@ -39,9 +39,11 @@ pub trait Agent: Send {
     fn action_dim(&self) -> usize;
     /// Chooses an action; `explore` samples from the policy (and from the
     /// warm-up distribution early on), otherwise the deterministic action.
-    fn act(&mut self, observation: &[f64], explore: bool) -> Vec<f64>;
-    /// Stores a transition.
-    fn observe(&mut self, transition: Transition);
+    /// An observation the agent cannot use (wrong length) is an error.
+    fn act(&mut self, observation: &[f64], explore: bool) -> Result<Vec<f64>>;
+    /// Stores a transition; one the agent cannot use (wrong length,
+    /// non-finite value, zero duration) is an error.
+    fn observe(&mut self, transition: Transition) -> Result<()>;
     /// Performs the scheduled learning updates; returns metrics when any
     /// update ran.
     fn update(&mut self) -> Result<Option<Metrics>>;
@@ -51,12 +53,39 @@ pub trait Agent: Send {
     fn load(&mut self, dir: &Path) -> Result<()>;
 }
 
+/// What an agent is built for: the environment's dimensions and discount,
+/// and the agent's seed. The discount is the semi-MDP's (`[env] gamma`),
+/// written once: an agent discounts a transition of duration `H` by
+/// `gamma^H` with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AgentContext {
+    /// Observation length.
+    pub observation_dim: usize,
+    /// Action length (one per joint plus any the router reads).
+    pub action_dim: usize,
+    /// Discount per env step.
+    pub gamma: f64,
+    /// Seed of the agent's generators.
+    pub seed: u64,
+}
+
+impl AgentContext {
+    /// The context of an agent acting in `env`.
+    pub fn for_env(env: &crate::AugmentedEnv, seed: u64) -> Self {
+        Self {
+            observation_dim: env.observation_dim(),
+            action_dim: env.action_dim(),
+            gamma: env.settings().gamma,
+            seed,
+        }
+    }
+}
+
 /// An agent's configuration, selectable in TOML by `type`.
 #[typetag::serde(tag = "type")]
 pub trait AgentConfig: std::fmt::Debug + Send + Sync {
-    /// Builds the agent for the given observation and action dimensions.
-    fn build(&self, observation_dim: usize, action_dim: usize, seed: u64)
-        -> Result<Box<dyn Agent>>;
+    /// Builds the agent for `context`; errors name the field.
+    fn build(&self, context: &AgentContext) -> Result<Box<dyn Agent>>;
 }
 
 /// Chooses actions uniformly in `[-1, 1]` and learns nothing: a baseline and
@@ -84,12 +113,14 @@ impl Agent for RandomAgent {
     fn action_dim(&self) -> usize {
         self.action_dim
     }
-    fn act(&mut self, _observation: &[f64], _explore: bool) -> Vec<f64> {
-        (0..self.action_dim)
+    fn act(&mut self, _observation: &[f64], _explore: bool) -> Result<Vec<f64>> {
+        Ok((0..self.action_dim)
             .map(|_| self.rng.random_range(-1.0..=1.0))
-            .collect()
+            .collect())
     }
-    fn observe(&mut self, _transition: Transition) {}
+    fn observe(&mut self, _transition: Transition) -> Result<()> {
+        Ok(())
+    }
     fn update(&mut self) -> Result<Option<Metrics>> {
         Ok(None)
     }
@@ -124,7 +155,7 @@ pub struct RandomAgentConfig {}
 
 #[typetag::serde(name = "random")]
 impl AgentConfig for RandomAgentConfig {
-    fn build(&self, _obs: usize, action_dim: usize, seed: u64) -> Result<Box<dyn Agent>> {
-        Ok(Box::new(RandomAgent::new(action_dim, seed)))
+    fn build(&self, context: &AgentContext) -> Result<Box<dyn Agent>> {
+        Ok(Box::new(RandomAgent::new(context.action_dim, context.seed)))
     }
 }

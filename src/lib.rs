@@ -53,7 +53,7 @@ pub mod timing;
 pub mod validity;
 
 pub use action_mapping::ActionMapping;
-pub use agent::{Agent, AgentConfig, Metrics, RandomAgent, Transition};
+pub use agent::{Agent, AgentConfig, AgentContext, Metrics, RandomAgent, Transition};
 pub use augmented_env::{
     AugmentedEnv, AugmentedEnvBuilder, AugmentedEnvSettings, AugmentedInfo, AugmentedStep,
     ExecutedSample, InvalidTargetHandling, PlannerFailureHandling, RewardAggregation,
@@ -66,7 +66,10 @@ pub use planner::{
     PlanningProblem,
 };
 pub use rng::SeededRng;
-pub use router::{ActionRouter, AlwaysPlan, GatedThreshold, NeverPlan, NormThreshold, Route};
+pub use router::{
+    ActionRouter, AlwaysPlan, GatedThreshold, NeverPlan, NormThreshold, NormThresholdConfig, Route,
+    RouterConfig,
+};
 pub use simulator::{Simulator, StepInfo, StepOutcome, TaskConfig};
 pub use space::JointLimits;
 pub use timing::{MotionLimits, TimeParameterizer, TimeParameterizerConfig, Trajectory};
@@ -75,11 +78,12 @@ pub use validity::{DiscreteMotionValidator, MotionCheck, MotionValidator, StateV
 /// Everything a plugin or an experiment usually needs, in one import.
 pub mod prelude {
     pub use crate::{
-        ActionMapping, ActionRouter, Agent, AgentConfig, AlwaysPlan, AugmentedEnv,
+        ActionMapping, ActionRouter, Agent, AgentConfig, AgentContext, AlwaysPlan, AugmentedEnv,
         AugmentedEnvSettings, AugmentedStep, DiscreteMotionValidator, Error, GatedThreshold,
         JointLimits, JointPath, MotionCheck, MotionLimits, MotionValidator, NeverPlan,
-        NormThreshold, Planner, PlannerConfig, PlannerOutcome, PlannerStatus, PlanningBudget,
-        PlanningProblem, Result, Route, SeededRng, Simulator, StateValidityChecker, StepOutcome,
-        TaskConfig, TimeParameterizer, TimeParameterizerConfig, Trajectory, Transition,
+        NormThreshold, NormThresholdConfig, Planner, PlannerConfig, PlannerOutcome, PlannerStatus,
+        PlanningBudget, PlanningProblem, Result, Route, RouterConfig, SeededRng, Simulator,
+        StateValidityChecker, StepOutcome, TaskConfig, TimeParameterizer, TimeParameterizerConfig,
+        Trajectory, Transition,
     };
 }

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 use crate::experiment::env_config::EnvTables;
 use crate::experiment::TrajectoryReuse;
 use crate::{
-    ActionMapping, ActionRouter, Agent, AgentConfig, AugmentedEnv, AugmentedEnvSettings, Error,
-    PlannerConfig, Result, TaskConfig, TimeParameterizerConfig,
+    ActionMapping, Agent, AgentConfig, AgentContext, AugmentedEnv, AugmentedEnvSettings, Error,
+    PlannerConfig, Result, RouterConfig, TaskConfig, TimeParameterizerConfig,
 };
 
 /// When to stop, evaluate and checkpoint, in environment steps.
@@ -69,7 +69,7 @@ pub struct ExperimentConfig {
     #[serde(default)]
     pub time_parameterizer: Option<Box<dyn TimeParameterizerConfig>>,
     /// Direct step or planner call, per action.
-    pub router: Box<dyn ActionRouter>,
+    pub router: Box<dyn RouterConfig>,
     /// Policy output to joint displacement.
     #[serde(default)]
     pub action_mapping: ActionMapping,
@@ -130,7 +130,7 @@ impl ExperimentConfig {
             return err("schedule.checkpoint_interval", "expected a value > 0");
         }
         if let Some(reuse) = &self.trajectory_reuse {
-            reuse.validate()?;
+            reuse.validate(&self.env)?;
         }
         self.env_tables().validate()
     }
@@ -153,8 +153,7 @@ impl ExperimentConfig {
 
     /// Builds the agent for `env`.
     pub fn build_agent(&self, env: &AugmentedEnv, seed: u64) -> Result<Box<dyn Agent>> {
-        self.agent
-            .build(env.observation_dim(), env.action_dim(), seed)
+        self.agent.build(&AgentContext::for_env(env, seed))
     }
 
     /// The run directory of `seed`: `<output_dir>/<name>/<seed>`.

@@ -7,7 +7,7 @@ use serde::de::IgnoredAny;
 use serde::Deserialize;
 
 use crate::{
-    ActionMapping, ActionRouter, AugmentedEnv, AugmentedEnvSettings, Error, PlannerConfig, Result,
+    ActionMapping, AugmentedEnv, AugmentedEnvSettings, Error, PlannerConfig, Result, RouterConfig,
     TaskConfig, TimeParameterizerConfig,
 };
 
@@ -49,7 +49,7 @@ pub struct EnvConfig {
     #[serde(default)]
     pub time_parameterizer: Option<Box<dyn TimeParameterizerConfig>>,
     /// Direct step or planner call, per action.
-    pub router: Box<dyn ActionRouter>,
+    pub router: Box<dyn RouterConfig>,
     /// Policy output to joint displacement.
     #[serde(default)]
     pub action_mapping: ActionMapping,
@@ -116,7 +116,7 @@ pub(crate) struct EnvTables<'a> {
     pub task: &'a dyn TaskConfig,
     pub planner: Option<&'a dyn PlannerConfig>,
     pub time_parameterizer: Option<&'a dyn TimeParameterizerConfig>,
-    pub router: &'a dyn ActionRouter,
+    pub router: &'a dyn RouterConfig,
     pub action_mapping: &'a ActionMapping,
     pub env: &'a AugmentedEnvSettings,
 }
@@ -127,8 +127,7 @@ impl EnvTables<'_> {
         let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
         self.env.validate()?;
         self.action_mapping.validate()?;
-        self.router.validate()?;
-        if self.router.may_plan() {
+        if self.router.build(self.action_mapping)?.may_plan() {
             if self.planner.is_none() {
                 return err(
                     "planner",
@@ -149,7 +148,7 @@ impl EnvTables<'_> {
     pub fn build(&self) -> Result<AugmentedEnv> {
         let sim = self.task.build()?;
         let mut builder = AugmentedEnv::builder(sim)
-            .router(clone_router(self.router)?)
+            .router(self.router.build(self.action_mapping)?)
             .action_mapping(*self.action_mapping)
             .settings(self.env.clone());
         if let Some(p) = self.planner {
@@ -160,11 +159,4 @@ impl EnvTables<'_> {
         }
         builder.build()
     }
-}
-
-/// Routers are small data; a copy goes into each environment.
-fn clone_router(router: &dyn ActionRouter) -> Result<Box<dyn ActionRouter>> {
-    let value =
-        serde_json::to_value(router).map_err(|e| Error::InvalidInput(format!("router: {e}")))?;
-    serde_json::from_value(value).map_err(|e| Error::InvalidInput(format!("router: {e}")))
 }

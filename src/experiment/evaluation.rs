@@ -124,7 +124,7 @@ pub fn evaluate(
         at_start.add(env.simulator().task_metrics());
         let mut success = false;
         loop {
-            let action = agent.act(&obs, mode.explore());
+            let action = agent.act(&obs, mode.explore())?;
             let step = env.step(&action)?;
             actions += 1;
             planned += step.info.planned as u64;

@@ -195,7 +195,7 @@ total_env_steps = 200
         assert_eq!(policy.checkpoint_dir(), dir.path().join("checkpoint"));
         let mut env = policy.build_env().unwrap();
         let obs = env.reset(1);
-        let action = policy.agent_mut().act(&obs, false);
+        let action = policy.agent_mut().act(&obs, false).unwrap();
         env.step(&action).unwrap();
         assert_eq!(snapshot(dir.path()), before);
     }
@@ -207,8 +207,8 @@ total_env_steps = 200
         let mut b = load_policy(dir.path()).unwrap();
         let obs = vec![0.0; 8];
         assert_eq!(
-            a.agent_mut().act(&obs, false),
-            b.agent_mut().act(&obs, false)
+            a.agent_mut().act(&obs, false).unwrap(),
+            b.agent_mut().act(&obs, false).unwrap()
         );
     }
 

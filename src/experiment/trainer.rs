@@ -312,7 +312,7 @@ impl Trainer {
         loop {
             let q = self.env.joint_positions();
             let clock = Instant::now();
-            let action = self.agent.act(&obs, true);
+            let action = self.agent.act(&obs, true)?;
             time.act_s += clock.elapsed().as_secs_f64();
             let clock = Instant::now();
             let step = self.env.step(&action)?;
@@ -341,7 +341,7 @@ impl Trainer {
                         &mut reuse_rng,
                     )?;
                     for t in extra {
-                        self.agent.observe(t);
+                        self.agent.observe(t)?;
                         time.update(self.agent.as_mut(), &mut stats)?;
                     }
                 }
@@ -354,7 +354,7 @@ impl Trainer {
                 terminated: step.terminated,
                 truncated: step.truncated,
                 duration: step.duration,
-            });
+            })?;
             time.update(self.agent.as_mut(), &mut stats)?;
             obs = step.observation;
             let now = self.env.counters().env_steps;

@@ -4,7 +4,10 @@
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
-use crate::{AugmentedEnv, Error, ExecutedSample, Result, Route, SeededRng, Transition};
+use crate::{
+    AugmentedEnv, AugmentedEnvSettings, Error, ExecutedSample, Result, RewardAggregation, Route,
+    SeededRng, Transition,
+};
 
 /// Settings of trajectory reuse.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -13,26 +16,29 @@ pub struct TrajectoryReuse {
     /// Largest number of extra transitions per planner action (MoPA-RL: 30
     /// in 2-D).
     pub max_segments: usize,
-    /// Discount used for the rewards inside a segment.
-    #[serde(default = "TrajectoryReuse::default_gamma")]
-    pub gamma: f64,
+    /// Accepted from configs written before the discount moved to `[env]`,
+    /// where it must equal `env.gamma`: segments aggregate their rewards
+    /// as the environment does (`[env] gamma` and `reward_aggregation`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
 }
 
 impl TrajectoryReuse {
-    fn default_gamma() -> f64 {
-        0.99
-    }
-
-    /// Checks the parameters.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
-            return Err(Error::config(
+    /// Checks the parameters against the environment's settings.
+    pub fn validate(&self, env: &AugmentedEnvSettings) -> Result<()> {
+        match self.gamma {
+            Some(g) if g != env.gamma => Err(Error::config(
                 "<config>",
                 "trajectory_reuse.gamma",
-                "expected 0 < gamma <= 1",
-            ));
+                format!(
+                    "gamma = {g} contradicts env.gamma = {}: reused segments discount as \
+                     the environment does, with the discount written once in [env]; remove \
+                     trajectory_reuse.gamma",
+                    env.gamma
+                ),
+            )),
+            _ => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -50,8 +56,8 @@ pub const MIN_REUSED_DURATION: usize = 4;
 /// mapped back by the env's action mapping (segments whose displacement
 /// does not fit the range, or that the router would not send to the
 /// planner, are skipped: they are relabelled as the planner actions they
-/// could have been), whose reward is the discounted sum of the step rewards
-/// `i+1..=j`, and which is terminal only when `j` is the final sample of a
+/// could have been), whose reward aggregates the step rewards `i+1..=j` as
+/// the environment does (its `gamma` and `reward_aggregation`), and which is terminal only when `j` is the final sample of a
 /// terminated action. Its duration is the number of env steps that the
 /// relabelled action takes when executed afresh from rest
 /// ([`AugmentedEnv::straight_line_duration`]), not `j - i`: a slice from
@@ -76,6 +82,10 @@ pub fn reuse_transitions(
         return Ok(Vec::new());
     }
     let mapping = *env.action_mapping();
+    let step_discount = match env.settings().reward_aggregation {
+        RewardAggregation::Discounted => env.settings().gamma,
+        RewardAggregation::Sum => 1.0,
+    };
     let range = mapping.action_range();
     let state = |k: usize| -> (&[f64], &[f64]) {
         if k == 0 {
@@ -114,7 +124,7 @@ pub fn reuse_transitions(
         let mut discount = 1.0;
         for s in &samples[i..j] {
             reward += discount * s.reward;
-            discount *= reuse.gamma;
+            discount *= step_discount;
         }
         out.push(Transition {
             observation: obs_i.to_vec(),
@@ -136,15 +146,25 @@ mod tests {
     use crate::{ActionMapping, AlwaysPlan};
     use rand::SeedableRng;
 
-    /// A point robot whose planner actions advance 0.1 per env step.
-    fn env() -> AugmentedEnv {
+    /// A point robot whose planner actions advance 0.1 per env step, with
+    /// the semi-MDP's discount and reward aggregation.
+    fn env_with(gamma: f64, reward_aggregation: RewardAggregation) -> AugmentedEnv {
         AugmentedEnv::builder(Box::new(PointRobotSim::builder().boxes(vec![]).build()))
             .planner(Box::new(StraightLinePlanner))
             .time_parameterizer(Box::new(FixedStepParameterizer::new(0.1)))
             .router(Box::new(AlwaysPlan))
             .action_mapping(ActionMapping::Linear { action_range: 1.0 })
+            .settings(AugmentedEnvSettings {
+                gamma,
+                reward_aggregation,
+                ..AugmentedEnvSettings::default()
+            })
             .build()
             .unwrap()
+    }
+
+    fn env() -> AugmentedEnv {
+        env_with(0.99, RewardAggregation::Discounted)
     }
 
     fn sample_at(x: f64, r: f64) -> ExecutedSample {
@@ -156,23 +176,22 @@ mod tests {
         }
     }
 
-    fn reuse(max_segments: usize, gamma: f64) -> TrajectoryReuse {
+    fn reuse(max_segments: usize) -> TrajectoryReuse {
         TrajectoryReuse {
             max_segments,
-            gamma,
+            gamma: None,
         }
     }
 
-    #[test]
-    fn segments_are_relabelled_consistently() {
+    /// The reused segments of five steps with rewards -1..-5, under `env`.
+    fn five_step_segments(env: &mut AugmentedEnv) -> Vec<Transition> {
         let samples: Vec<_> = (1..=5)
             .map(|k| sample_at(0.1 * k as f64, -(k as f64)))
             .collect();
         let mut rng = SeededRng::seed_from_u64(0);
-        let mut env = env();
-        let t = reuse_transitions(
-            &reuse(100, 0.5),
-            &mut env,
+        reuse_transitions(
+            &reuse(100),
+            env,
             &[0.0, 1.0],
             &[0.0, 0.0],
             &samples,
@@ -180,7 +199,43 @@ mod tests {
             &[],
             &mut rng,
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn segment_rewards_aggregate_as_the_environment_does() {
+        let mut env = env_with(0.9, RewardAggregation::Sum);
+        for tr in five_step_segments(&mut env) {
+            let i = (tr.observation[0] * 10.0).round() as usize;
+            let j = (tr.next_observation[0] * 10.0).round() as usize;
+            let plain: f64 = (i + 1..=j).map(|k| -(k as f64)).sum();
+            assert!((tr.reward - plain).abs() < 1e-12, "{tr:?}");
+        }
+    }
+
+    #[test]
+    fn a_reuse_discount_that_contradicts_the_environment_is_refused() {
+        let env = AugmentedEnvSettings::default();
+        let agreeing = TrajectoryReuse {
+            max_segments: 30,
+            gamma: Some(env.gamma),
+        };
+        agreeing.validate(&env).unwrap();
+        let other = TrajectoryReuse {
+            gamma: Some(0.9),
+            ..agreeing
+        };
+        let err = other.validate(&env).unwrap_err().to_string();
+        assert!(
+            err.contains("trajectory_reuse.gamma") && err.contains("env.gamma"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn segments_are_relabelled_consistently() {
+        let mut env = env_with(0.5, RewardAggregation::Discounted);
+        let t = five_step_segments(&mut env);
         // min(H, max_segments) = 5 of the 14 pairs.
         assert_eq!(t.len(), 5);
         for tr in &t {
@@ -205,7 +260,7 @@ mod tests {
         let mut rng = SeededRng::seed_from_u64(3);
         let mut env = env();
         let t = reuse_transitions(
-            &reuse(30, 0.99),
+            &reuse(30),
             &mut env,
             &[0.0, 1.0],
             &[0.0, 0.0],
@@ -233,7 +288,7 @@ mod tests {
         let mut rng = SeededRng::seed_from_u64(1);
         let short: Vec<_> = (1..=3).map(|k| sample_at(0.1 * k as f64, 0.0)).collect();
         let none = reuse_transitions(
-            &reuse(30, 0.99),
+            &reuse(30),
             &mut env,
             &[0.0, 1.0],
             &[0.0, 0.0],
@@ -246,7 +301,7 @@ mod tests {
         assert!(none.is_empty(), "H = 3 is not reused");
         let long: Vec<_> = (1..=10).map(|k| sample_at(0.3 * k as f64, 0.0)).collect();
         let t = reuse_transitions(
-            &reuse(5, 0.99),
+            &reuse(5),
             &mut env,
             &[0.0, 1.0],
             &[0.0, 0.0],

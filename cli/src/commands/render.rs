@@ -138,7 +138,7 @@ fn record_episode(
     recorder.record_frame(frame(&env.simulator().joint_positions(), &obs, false)?);
     let agent = policy.agent_mut();
     loop {
-        let step = env.step(&agent.act(&obs, mode.explore()))?;
+        let step = env.step(&agent.act(&obs, mode.explore())?)?;
         if step.info.planned && !step.info.planner_failed {
             if let Some(target) = &step.info.target {
                 recorder.add_target(target.clone());

@@ -19,7 +19,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use waymaker::{Result, SeededRng, Transition};
+use waymaker::{Agent, Result, SeededRng, Transition};
 
 use crate::networks::{actor_dims, critic_dims, forward_flops};
 use crate::reference::NaiveSac;
@@ -137,7 +137,7 @@ fn filled_agent(opts: &BenchOptions, hidden: &[usize]) -> Result<Sac> {
     let mut rng = SeededRng::seed_from_u64(2);
     let mut v = |n: usize| -> Vec<f64> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
     for k in 0..10_000 {
-        sac.try_observe(&Transition {
+        sac.observe(Transition {
             observation: v(opts.obs_dim),
             action: v(opts.action_dim),
             reward: v(1)[0],

@@ -2,7 +2,7 @@
 //! defaults, selectable in TOML as `type = "sac"`.
 
 use serde::{Deserialize, Serialize};
-use waymaker::{Agent, AgentConfig, Error, Result};
+use waymaker::{Agent, AgentConfig, AgentContext, Error, Result};
 
 /// Where the networks and the replay buffer live.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,8 +74,12 @@ pub struct SacConfig {
     /// Replay buffer capacity (transitions).
     pub buffer_size: usize,
     /// Discount per environment step; a transition of duration `H` is
-    /// discounted by `gamma^H`.
-    pub gamma: f64,
+    /// discounted by `gamma^H`. `None` means the semi-MDP's: built from an
+    /// experiment config, the agent takes `[env] gamma` (written once there;
+    /// a value given here must equal it), and [`crate::Sac::new`] on its own
+    /// uses 0.99.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
     /// Polyak coefficient of the target critics (`target <- (1 - tau) target + tau critic`).
     pub tau: f64,
     /// Environment transitions taken with uniform-random actions before
@@ -121,7 +125,7 @@ impl Default for SacConfig {
             adam_eps: 1e-8,
             batch_size: 256,
             buffer_size: 1_000_000,
-            gamma: 0.99,
+            gamma: None,
             tau: 0.005,
             learning_starts: 10_000,
             updates_per_step: 1.0,
@@ -178,7 +182,7 @@ impl SacConfig {
         if self.buffer_size == 0 {
             return bad("buffer_size", "expected a value >= 1");
         }
-        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
+        if !(self.discount() > 0.0 && self.discount() <= 1.0) {
             return bad("gamma", "expected 0 < gamma <= 1");
         }
         if !(self.tau > 0.0 && self.tau <= 1.0) {
@@ -213,6 +217,12 @@ impl SacConfig {
         Ok(())
     }
 
+    /// The discount per env step: `gamma`, or 0.99 when it is left to the
+    /// environment and none was given.
+    pub fn discount(&self) -> f64 {
+        self.gamma.unwrap_or(DEFAULT_GAMMA)
+    }
+
     /// The target entropy for an action space of `action_dim` dimensions.
     pub fn target_entropy_for(&self, action_dim: usize) -> f64 {
         self.target_entropy.unwrap_or(-(action_dim as f64))
@@ -233,19 +243,52 @@ impl SacConfig {
     }
 }
 
+/// The discount of an agent built outside an experiment with no `gamma`.
+const DEFAULT_GAMMA: f64 = 0.99;
+
 #[typetag::serde(name = "sac")]
 impl AgentConfig for SacConfig {
-    fn build(
-        &self,
-        observation_dim: usize,
-        action_dim: usize,
-        seed: u64,
-    ) -> Result<Box<dyn Agent>> {
+    fn build(&self, context: &AgentContext) -> Result<Box<dyn Agent>> {
+        let config = self.for_context(context)?;
         Ok(Box::new(crate::Sac::new(
-            self.clone(),
-            observation_dim,
-            action_dim,
-            seed,
+            config,
+            context.observation_dim,
+            context.action_dim,
+            context.seed,
         )?))
+    }
+}
+
+impl SacConfig {
+    /// The configuration an agent for `context` is built with: `gamma` is
+    /// the context's (the semi-MDP's `[env] gamma`); a `gamma` given here
+    /// that differs is an error naming `agent.gamma`.
+    ///
+    /// ```
+    /// use waymaker::AgentContext;
+    /// use waymaker_sac::SacConfig;
+    /// let context = AgentContext { observation_dim: 3, action_dim: 2, gamma: 0.9, seed: 0 };
+    /// assert_eq!(SacConfig::default().for_context(&context).unwrap().discount(), 0.9);
+    /// let other = SacConfig { gamma: Some(0.99), ..SacConfig::default() };
+    /// assert!(other.for_context(&context).unwrap_err().to_string().contains("agent.gamma"));
+    /// ```
+    pub fn for_context(&self, context: &AgentContext) -> Result<SacConfig> {
+        if let Some(g) = self.gamma {
+            if g != context.gamma {
+                return Err(Error::config(
+                    "<config>",
+                    "agent.gamma",
+                    format!(
+                        "gamma = {g} contradicts env.gamma = {}: the agent discounts with the \
+                         semi-MDP's discount, written once in [env]; remove agent.gamma",
+                        context.gamma
+                    ),
+                ));
+            }
+        }
+        Ok(SacConfig {
+            gamma: Some(context.gamma),
+            ..self.clone()
+        })
     }
 }

@@ -33,10 +33,11 @@
 //! in preallocated buffers, and one fused Adam step covers every parameter.
 //!
 //! ```no_run
-//! use waymaker::{Agent, AgentConfig};
+//! use waymaker::{Agent, AgentConfig, AgentContext};
 //! let config: Box<dyn AgentConfig> = toml::from_str("type = \"sac\"\nlearning_starts = 1000").unwrap();
-//! let mut agent = config.build(4, 2, 7).unwrap();
-//! let action = agent.act(&[0.0, 0.0, 0.5, 0.5], true);
+//! let context = AgentContext { observation_dim: 4, action_dim: 2, gamma: 0.99, seed: 7 };
+//! let mut agent = config.build(&context).unwrap();
+//! let action = agent.act(&[0.0, 0.0, 0.5, 0.5], true).unwrap();
 //! assert_eq!(action.len(), 2);
 //! ```
 #![warn(missing_docs)]

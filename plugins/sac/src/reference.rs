@@ -91,7 +91,7 @@ impl NaiveSac {
             obs_dim: sac.obs_dim as i64,
             action_dim: sac.action_dim as i64,
             batch: c.batch_size as i64,
-            gamma_scale: (c.gamma, c.reward_scale),
+            gamma_scale: (c.discount(), c.reward_scale),
             log_std: (c.log_std_min, c.log_std_max),
             lr: (c.critic_lr, c.actor_lr, c.alpha_lr),
             adam: (c.adam_beta1, c.adam_beta2, c.adam_eps),

@@ -279,7 +279,7 @@ impl Sac {
     }
 
     /// Chooses an action, or reports a wrong observation length.
-    pub fn try_act(&mut self, observation: &[f64], explore: bool) -> Result<Vec<f64>> {
+    fn choose_action(&mut self, observation: &[f64], explore: bool) -> Result<Vec<f64>> {
         Error::check_dim("SAC observation", self.obs_dim, observation.len())?;
         if explore && self.counters.env_transitions < self.config.learning_starts as u64 {
             return Ok((0..self.action_dim)
@@ -313,7 +313,7 @@ impl Sac {
     }
 
     /// Stores a transition, or reports what is wrong with it.
-    pub fn try_observe(&mut self, t: &Transition) -> Result<()> {
+    fn store(&mut self, t: &Transition) -> Result<()> {
         self.buffer.push(
             &t.observation,
             &t.action,
@@ -321,7 +321,7 @@ impl Sac {
             &t.next_observation,
             t.terminated,
             t.duration,
-            self.config.gamma,
+            self.config.discount(),
         )?;
         self.counters.env_transitions += 1;
         if self.counters.env_transitions > self.config.learning_starts as u64 {
@@ -417,7 +417,7 @@ impl Sac {
             let d = if t.terminated {
                 0.0
             } else {
-                self.config.gamma.powi(t.duration as i32)
+                self.config.discount().powi(t.duration as i32)
             };
             discount.push(d as f32);
             let eps: Vec<f32> = eps.iter().map(|&e| e as f32).collect();
@@ -648,23 +648,12 @@ impl Agent for Sac {
         self.action_dim
     }
 
-    /// # Panics
-    /// If the observation length is not the one the agent was built for
-    /// (use [`Sac::try_act`] to get an error instead).
-    fn act(&mut self, observation: &[f64], explore: bool) -> Vec<f64> {
-        match self.try_act(observation, explore) {
-            Ok(a) => a,
-            Err(e) => panic!("SAC::act: {e}"),
-        }
+    fn act(&mut self, observation: &[f64], explore: bool) -> Result<Vec<f64>> {
+        self.choose_action(observation, explore)
     }
 
-    /// A malformed transition (wrong length, non-finite value, zero
-    /// duration) is dropped with a warning; use [`Sac::try_observe`] to get
-    /// the error.
-    fn observe(&mut self, transition: Transition) {
-        if let Err(e) = self.try_observe(&transition) {
-            tracing::warn!("SAC: transition dropped: {e}");
-        }
+    fn observe(&mut self, transition: Transition) -> Result<()> {
+        self.store(&transition)
     }
 
     fn update(&mut self) -> Result<Option<Metrics>> {

@@ -26,10 +26,10 @@ fn save_load_gives_identical_actions_and_identical_next_update() {
     assert_eq!(a.replay_buffer().len(), b.replay_buffer().len());
 
     let obs = [0.1, -0.2, 0.3, 0.0, 0.5];
-    assert_eq!(a.act(&obs, false), b.act(&obs, false));
+    assert_eq!(a.act(&obs, false).unwrap(), b.act(&obs, false).unwrap());
     assert_eq!(
-        a.act(&obs, true),
-        b.act(&obs, true),
+        a.act(&obs, true).unwrap(),
+        b.act(&obs, true).unwrap(),
         "the generator state is restored"
     );
 
@@ -42,8 +42,8 @@ fn save_load_gives_identical_actions_and_identical_next_update() {
     // and so is what follows a new transition through the Agent interface
     let mut rng = SeededRng::seed_from_u64(5);
     let t = random_transition(&mut rng, 5, 3, 1);
-    a.observe(t.clone());
-    b.observe(t);
+    a.observe(t.clone()).unwrap();
+    b.observe(t).unwrap();
     a.train_steps(3).unwrap();
     b.train_steps(3).unwrap();
     assert_eq!(a.parameters(), b.parameters());
@@ -98,7 +98,7 @@ fn mismatching_config_or_dimensions_are_checkpoint_errors() {
 
     let mut d = Sac::new(
         SacConfig {
-            gamma: 0.95,
+            gamma: Some(0.95),
             ..tiny_config()
         },
         4,

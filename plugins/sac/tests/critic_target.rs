@@ -67,7 +67,7 @@ fn by_hand(sac: &Sac, t: &Transition, eps: &[f64], cfg: &SacConfig) -> f64 {
     let bootstrap = if t.terminated {
         0.0
     } else {
-        cfg.gamma.powi(t.duration as i32)
+        cfg.discount().powi(t.duration as i32)
     };
     cfg.reward_scale * t.reward + bootstrap * (min_q - alpha * log_prob)
 }
@@ -77,7 +77,7 @@ fn semi_mdp_target_matches_hand_computation() {
     let cfg = SacConfig {
         actor_hidden: vec![7],
         critic_hidden: vec![6],
-        gamma: 0.9,
+        gamma: Some(0.9),
         reward_scale: 2.0,
         initial_alpha: 0.5,
         batch_size: 16,

@@ -22,7 +22,7 @@ fn success_rate(agent: &mut Sac, episodes: u64) -> f64 {
     for ep in 0..episodes {
         let mut obs = env.reset(1_000_000 + ep);
         loop {
-            let step = env.step(&agent.act(&obs, false)).unwrap();
+            let step = env.step(&agent.act(&obs, false).unwrap()).unwrap();
             obs = step.observation;
             if step.terminated || step.truncated {
                 successes += usize::from(step.info.success);
@@ -53,17 +53,19 @@ fn sac_reaches_random_goals() {
     let mut obs = env.reset(0);
     let mut episode = 0;
     for _ in 0..budget {
-        let action = agent.act(&obs, true);
+        let action = agent.act(&obs, true).unwrap();
         let step = env.step(&action).unwrap();
-        agent.observe(Transition {
-            observation: obs,
-            action,
-            reward: step.reward,
-            next_observation: step.observation.clone(),
-            terminated: step.terminated,
-            truncated: step.truncated,
-            duration: step.duration,
-        });
+        agent
+            .observe(Transition {
+                observation: obs,
+                action,
+                reward: step.reward,
+                next_observation: step.observation.clone(),
+                terminated: step.terminated,
+                truncated: step.truncated,
+                duration: step.duration,
+            })
+            .unwrap();
         agent.update().unwrap();
         obs = if step.terminated || step.truncated {
             episode += 1;

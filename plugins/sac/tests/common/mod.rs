@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use rand::{Rng, SeedableRng};
-use waymaker::{SeededRng, Transition};
+use waymaker::{Agent, SeededRng, Transition};
 use waymaker_sac::{Sac, SacConfig};
 
 /// A small agent on the CPU with `n` random transitions stored.
@@ -10,7 +10,7 @@ pub fn small_agent(config: SacConfig, obs: usize, act: usize, n: usize, seed: u6
     let mut sac = Sac::new(config, obs, act, seed).unwrap();
     let mut rng = SeededRng::seed_from_u64(seed + 100);
     for k in 0..n {
-        sac.try_observe(&random_transition(&mut rng, obs, act, k))
+        sac.observe(random_transition(&mut rng, obs, act, k))
             .unwrap();
     }
     sac
