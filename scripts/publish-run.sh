@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Copies what the figures need from a finished run into the results tree,
-# so that `waymaker compare --from` and `waymaker explore` can redraw them
-# without the run directory: eval.csv, episodes.csv, the resolved
-# config.toml, and the end-effector cell counts of the first 100k env steps
-# in place of the trace (end_effector_cells.csv).
+# so that `waymaker compare --from`, `waymaker explore` and `waymaker render`
+# can redraw them without the run directory: eval.csv, episodes.csv, the
+# resolved config.toml, the end-effector cell counts of the first 100k env
+# steps in place of the trace (end_effector_cells.csv), and the trained
+# policy without replay buffer or optimizer state (policy/).
 # Usage: scripts/publish-run.sh RUN_DIR docs/results/<task>/<config>/<seed>
 #        [WAYMAKER_BIN]   (default: target/release/waymaker)
 set -euo pipefail
@@ -23,5 +24,8 @@ if [ -f "$run/end_effector.csv" ]; then
   "$bin" explore "$run" --steps 100000 --out "$tmp/coverage" \
     --cells-to "$dest/end_effector_cells.csv" > /dev/null
   rm -rf "$tmp"
+fi
+if [ -d "$run/checkpoint" ]; then
+  "$bin" export-policy "$run" "$dest"
 fi
 echo "published $run -> $dest"

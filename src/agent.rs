@@ -51,6 +51,16 @@ pub trait Agent: Send {
     fn save(&self, dir: &Path) -> Result<()>;
     /// Restores the state written by [`Agent::save`].
     fn load(&mut self, dir: &Path) -> Result<()>;
+    /// Writes what acting needs (the policy, without replay buffer or
+    /// optimizer state) atomically under `dir`; by default the whole state.
+    fn save_policy(&self, dir: &Path) -> Result<()> {
+        self.save(dir)
+    }
+    /// Restores what [`Agent::save_policy`] wrote, so that the agent acts
+    /// as the one that saved it.
+    fn load_policy(&mut self, dir: &Path) -> Result<()> {
+        self.load(dir)
+    }
 }
 
 /// What an agent is built for: the environment's dimensions and discount,

@@ -34,6 +34,8 @@ enum Command {
     Render(commands::render::Args),
     /// Plot the end-effector positions runs visited early in training.
     Explore(commands::explore::Args),
+    /// Write a run's policy into a small directory that eval and render accept.
+    ExportPolicy(commands::export_policy::Args),
     /// List, show and check the preset configs.
     #[command(subcommand)]
     Config(commands::config::Command),
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => commands::compare::run(a),
         Command::Render(a) => commands::render::run(a),
         Command::Explore(a) => commands::explore::run(a),
+        Command::ExportPolicy(a) => commands::export_policy::run(a),
         Command::Config(c) => commands::config::run(c),
         Command::Bench(c) => commands::bench::run(c),
         Command::Plan(a) => commands::plan::run(a),

@@ -525,6 +525,28 @@ fn explore_and_render_draw_runs() {
         assert!(dir.path().join("film").join(f).exists(), "{f}");
         assert!(!dir.path().join("r").join(f).exists(), "{f} in the run dir");
     }
+    // The exported policy (a small fraction of the checkpoint) renders the
+    // same episode, and evaluates, without the run's checkpoint.
+    succeeds(&["export-policy", "r", "kept/r"], dir.path());
+    let size = |d: &str| -> u64 {
+        std::fs::read_dir(dir.path().join(d))
+            .unwrap()
+            .map(|e| e.unwrap().metadata().unwrap().len())
+            .sum()
+    };
+    assert!(size("kept/r/policy/agent") * 5 < size("r/checkpoint/agent"));
+    assert!(!dir.path().join("kept/r/checkpoint").exists());
+    for mode in ["stochastic", "deterministic"] {
+        for (run, out) in [("r", "film-r"), ("kept/r", "film-kept")] {
+            succeeds(
+                &["render", run, "--mode", mode, "--frames", "4", "--out", out],
+                dir.path(),
+            );
+        }
+        let svg = |d: &str| std::fs::read(dir.path().join(d).join("episode.svg")).unwrap();
+        assert!(svg("film-r") == svg("film-kept"), "{mode}");
+    }
+    succeeds(&["eval", "kept/r", "--episodes", "2"], dir.path());
 }
 
 /// Every file under `dir` (recursively), by relative path, with its bytes.

@@ -23,7 +23,7 @@ pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRec
 pub use metrics::{
     task_metrics_of, EpisodeRecord, MetricMeans, MetricsLog, PlannerUsage, TaskMetrics,
 };
-pub use policy::{load_policy, LoadedPolicy};
+pub use policy::{export_policy, load_policy, LoadedPolicy, POLICY_DIR};
 pub use run_state::RunState;
 pub use trainer::{Progress, TrainObserver, Trainer};
 pub use trajectory_reuse::{reuse_transitions, TrajectoryReuse};

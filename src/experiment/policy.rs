@@ -1,10 +1,12 @@
 //! Loading a run's trained policy without touching the run: what `eval` and
-//! `render` need, safe to use on a run that is still training.
+//! `render` need, safe to use on a run that is still training; and
+//! exporting it as a small directory that can be committed beside the run's
+//! results and loaded the same way.
 
 use std::path::{Path, PathBuf};
 
 use crate::experiment::{verify_manifest, ExperimentConfig, RunState, MANIFEST_FILE};
-use crate::io::recover_dir;
+use crate::io::{recover_dir, replace_dir};
 use crate::rng::derive_seed;
 use crate::{Agent, AugmentedEnv, Error, Result};
 
@@ -14,6 +16,11 @@ pub(crate) const AGENT_STREAM: u64 = 0x0061_6765_6e74;
 
 /// Attempts at loading when a live run replaces its checkpoint meanwhile.
 const ATTEMPTS: usize = 3;
+
+/// The directory, inside a run or results directory, of a policy written by
+/// [`export_policy`]: the agent's `save_policy` files under `agent/`, the
+/// run state and a manifest, laid out as a checkpoint.
+pub const POLICY_DIR: &str = "policy";
 
 /// A run's configuration, checkpointed state and agent, loaded read-only by
 /// [`load_policy`].
@@ -63,10 +70,11 @@ impl LoadedPolicy {
     }
 }
 
-/// Loads the policy of the run in `run_dir` from its last checkpoint,
-/// without writing, truncating or removing anything in `run_dir` (unlike
-/// [`Trainer::resume`](crate::experiment::Trainer::resume), which drops
-/// metric rows written after the checkpoint).
+/// Loads the policy of the run in `run_dir` from its last checkpoint, or,
+/// in a directory without one, from the policy [`export_policy`] wrote into
+/// its `policy/`, without writing, truncating or removing anything in
+/// `run_dir` (unlike [`Trainer::resume`](crate::experiment::Trainer::resume),
+/// which drops metric rows written after the checkpoint).
 ///
 /// The checkpoint's files are verified against its `manifest.json` before
 /// anything is read from them, so a damaged checkpoint is refused with an
@@ -77,14 +85,23 @@ pub fn load_policy(run_dir: &Path) -> Result<LoadedPolicy> {
     let config = ExperimentConfig::from_file(&run_dir.join("config.toml"))?;
     let mut attempt = 1;
     loop {
-        let ckpt = recover_dir(&run_dir.join("checkpoint")).ok_or_else(|| Error::Checkpoint {
-            path: run_dir.join("checkpoint"),
-            message: "no checkpoint to load the policy from; expected a directory written \
-                      by `waymaker train`"
-                .into(),
-        })?;
+        let (ckpt, part) = match recover_dir(&run_dir.join("checkpoint")) {
+            Some(ckpt) => (ckpt, Part::Everything),
+            None => match recover_dir(&run_dir.join(POLICY_DIR)) {
+                Some(policy) => (policy, Part::Policy),
+                None => {
+                    return Err(Error::Checkpoint {
+                        path: run_dir.join("checkpoint"),
+                        message: "no checkpoint to load the policy from; expected a directory \
+                                  written by `waymaker train` (or a `policy/` written by \
+                                  `waymaker export-policy`)"
+                            .into(),
+                    })
+                }
+            },
+        };
         let manifest_before = std::fs::read(ckpt.join(MANIFEST_FILE)).ok();
-        let loaded = load_from(&config, &ckpt);
+        let loaded = load_from(&config, &ckpt, part);
         // Checkpoint directories are never modified in place, only replaced;
         // an unchanged manifest (which holds the digest of every file) means
         // that everything read belongs to the verified checkpoint.
@@ -114,14 +131,64 @@ pub fn load_policy(run_dir: &Path) -> Result<LoadedPolicy> {
     }
 }
 
-/// Verifies the checkpoint `ckpt`, then reads its run state and agent.
-fn load_from(config: &ExperimentConfig, ckpt: &Path) -> Result<(RunState, Box<dyn Agent>)> {
+/// What a directory laid out as a checkpoint holds of the agent.
+#[derive(Clone, Copy)]
+enum Part {
+    /// The whole agent ([`Agent::save`]).
+    Everything,
+    /// What acting needs ([`Agent::save_policy`]).
+    Policy,
+}
+
+/// Verifies the checkpoint (or exported policy) `ckpt`, then reads its run
+/// state and agent.
+fn load_from(
+    config: &ExperimentConfig,
+    ckpt: &Path,
+    part: Part,
+) -> Result<(RunState, Box<dyn Agent>)> {
     verify_manifest(ckpt)?;
     let state = RunState::load(ckpt)?;
     let env = config.build_env()?;
     let mut agent = config.build_agent(&env, derive_seed(state.seed, AGENT_STREAM))?;
-    agent.load(&ckpt.join("agent"))?;
+    match part {
+        Part::Everything => agent.load(&ckpt.join("agent"))?,
+        Part::Policy => agent.load_policy(&ckpt.join("agent"))?,
+    }
     Ok((state, agent))
+}
+
+/// Writes the policy of the run in `run_dir` (from its last checkpoint,
+/// read-only as [`load_policy`] reads it) into `dest/policy/`, with the
+/// run's `config.toml` beside it unless `dest` is the run directory itself:
+/// a directory that [`load_policy`], and so `eval` and `render`, accept in
+/// place of the run. The policy holds only what acting needs (for SAC the
+/// actor and the temperature, a few hundred kilobytes, where a checkpoint
+/// with its replay buffer takes tens of megabytes). Returns the policy
+/// directory.
+pub fn export_policy(run_dir: &Path, dest: &Path) -> Result<PathBuf> {
+    let policy = load_policy(run_dir)?;
+    std::fs::create_dir_all(dest).map_err(|e| Error::io(dest, e))?;
+    let config = run_dir.join("config.toml");
+    let dest_config = dest.join("config.toml");
+    let same_dir = match (run_dir.canonicalize(), dest.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if !same_dir {
+        let bytes = std::fs::read(&config).map_err(|e| Error::io(&config, e))?;
+        crate::io::write_atomic(&dest_config, &bytes)?;
+    }
+    let staged = dest.join(format!(".{POLICY_DIR}.staged"));
+    if staged.exists() {
+        std::fs::remove_dir_all(&staged).map_err(|e| Error::io(&staged, e))?;
+    }
+    policy.agent.save_policy(&staged.join("agent"))?;
+    policy.state.save(&staged)?;
+    crate::experiment::write_manifest(&staged)?;
+    let out = dest.join(POLICY_DIR);
+    replace_dir(&staged, &out)?;
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -248,6 +315,35 @@ total_env_steps = 200
             err.contains("manifest.json") && err.contains("predates"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn an_exported_policy_loads_in_place_of_the_run() {
+        let dir = run_dir();
+        let before = snapshot(dir.path());
+        let dest = tempfile::tempdir().unwrap();
+        let out = export_policy(dir.path(), dest.path()).unwrap();
+        assert_eq!(out, dest.path().join(POLICY_DIR));
+        assert_eq!(snapshot(dir.path()), before, "the run is only read");
+        assert!(!dest.path().join("checkpoint").exists());
+        let mut exported = load_policy(dest.path()).unwrap();
+        let mut original = load_policy(dir.path()).unwrap();
+        assert_eq!(exported.state(), original.state());
+        assert_eq!(exported.checkpoint_dir(), out);
+        let obs = vec![0.0; 8];
+        assert_eq!(
+            exported.agent_mut().act(&obs, true).unwrap(),
+            original.agent_mut().act(&obs, true).unwrap()
+        );
+        // A damaged export is refused as a damaged checkpoint is.
+        let p = out.join("agent/random_agent.json");
+        let mut bytes = std::fs::read(&p).unwrap();
+        bytes[2] ^= 0x01;
+        std::fs::write(&p, &bytes).unwrap();
+        assert!(matches!(
+            load_policy(dest.path()).unwrap_err(),
+            Error::Checkpoint { .. }
+        ));
     }
 
     #[test]

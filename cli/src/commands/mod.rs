@@ -10,6 +10,7 @@ pub mod compare;
 pub mod config;
 pub mod eval;
 pub mod explore;
+pub mod export_policy;
 pub mod inspect;
 pub mod plan;
 pub mod render;

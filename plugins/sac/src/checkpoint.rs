@@ -1,4 +1,5 @@
-//! Checkpoints: the whole agent in one file, written atomically.
+//! Checkpoints: the whole agent in one file, written atomically; and the
+//! policy alone, for acting without the training state.
 //!
 //! `DIR/sac_checkpoint.bin` holds the magic line `WAYMAKER-SAC`, a
 //! little-endian `u64` header length, a JSON header (format version,
@@ -6,6 +7,12 @@
 //! blob sizes) and then little-endian float32 blobs: parameters, Adam's first
 //! and second moments, target critics, replay-buffer rows. It is written to a
 //! temporary file in the same directory, synced and renamed over the old one.
+//!
+//! `DIR/sac_policy.bin` has the same layout with the magic line
+//! `WAYMAKER-SAC-POLICY` and one blob: the actor's parameters followed by
+//! `log alpha` (a few hundred kilobytes, small enough to commit beside a
+//! run's results). An agent loaded from it acts as the trained one; its
+//! critics, optimizer state and replay buffer are fresh.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -21,7 +28,10 @@ use crate::{Sac, SacConfig};
 
 /// File name of the checkpoint inside the directory given to `save`/`load`.
 pub const CHECKPOINT_FILE: &str = "sac_checkpoint.bin";
+/// File name of the policy inside the directory given to `save_policy`/`load_policy`.
+pub const POLICY_FILE: &str = "sac_policy.bin";
 const MAGIC: &[u8] = b"WAYMAKER-SAC\n";
+const POLICY_MAGIC: &[u8] = b"WAYMAKER-SAC-POLICY\n";
 const FORMAT_VERSION: u32 = 1;
 /// Config fields that may differ between the run that saved and the one that loads.
 const FREE_FIELDS: [&str; 2] = ["device", "num_threads"];
@@ -42,6 +52,18 @@ struct Header {
     rng: SeededRng,
 }
 
+/// The header of a policy file.
+#[derive(Serialize, Deserialize)]
+struct PolicyHeader {
+    format_version: u32,
+    config: SacConfig,
+    observation_dim: usize,
+    action_dim: usize,
+    num_actor_params: usize,
+    counters: SacCounters,
+    rng: SeededRng,
+}
+
 fn ckpt_err(path: &Path, message: impl Into<String>) -> Error {
     Error::Checkpoint {
         path: path.to_path_buf(),
@@ -51,9 +73,6 @@ fn ckpt_err(path: &Path, message: impl Into<String>) -> Error {
 
 /// Writes the agent atomically to `dir/sac_checkpoint.bin`.
 pub(crate) fn save(sac: &Sac, dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let path = dir.join(CHECKPOINT_FILE);
-    let tmp: PathBuf = dir.join(format!(".{CHECKPOINT_FILE}.tmp-{}", std::process::id()));
     let (rows, next) = sac.buffer.export();
     let header = Header {
         format_version: FORMAT_VERSION,
@@ -69,21 +88,54 @@ pub(crate) fn save(sac: &Sac, dir: &Path) -> Result<()> {
         counters: sac.counters,
         rng: sac.rng.clone(),
     };
-    let header =
-        serde_json::to_vec(&header).map_err(|e| ckpt_err(&path, format!("header: {e}")))?;
+    let blobs = [
+        host(&sac.params),
+        host(&sac.adam.m),
+        host(&sac.adam.v),
+        host(&sac.target),
+        rows,
+    ];
+    write_file(dir, CHECKPOINT_FILE, MAGIC, &header, &blobs)
+}
+
+/// Writes the policy (actor and temperature) atomically to
+/// `dir/sac_policy.bin`.
+pub(crate) fn save_policy(sac: &Sac, dir: &Path) -> Result<()> {
+    let header = PolicyHeader {
+        format_version: FORMAT_VERSION,
+        config: sac.config.clone(),
+        observation_dim: sac.obs_dim,
+        action_dim: sac.action_dim,
+        num_actor_params: sac.actor_numel,
+        counters: sac.counters,
+        rng: sac.rng.clone(),
+    };
+    let policy = sac
+        .params
+        .narrow(0, sac.critic_numel as i64, sac.actor_numel as i64 + 1);
+    write_file(dir, POLICY_FILE, POLICY_MAGIC, &header, &[host(&policy)])
+}
+
+/// Writes `magic`, the JSON header and the float blobs to `dir/name`
+/// through a synced temporary file renamed over the old one.
+fn write_file(
+    dir: &Path,
+    name: &str,
+    magic: &[u8],
+    header: &impl Serialize,
+    blobs: &[Vec<f32>],
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = dir.join(name);
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let header = serde_json::to_vec(header).map_err(|e| ckpt_err(&path, format!("header: {e}")))?;
     let write = || -> std::io::Result<()> {
         let file = File::create(&tmp)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
-        w.write_all(MAGIC)?;
+        w.write_all(magic)?;
         w.write_all(&(header.len() as u64).to_le_bytes())?;
         w.write_all(&header)?;
-        for blob in [
-            host(&sac.params),
-            host(&sac.adam.m),
-            host(&sac.adam.v),
-            host(&sac.target),
-            rows,
-        ] {
+        for blob in blobs {
             for x in blob {
                 w.write_all(&x.to_le_bytes())?;
             }
@@ -117,21 +169,24 @@ fn read_blob(r: &mut impl Read, n: usize, path: &Path, what: &str) -> Result<Vec
         .collect())
 }
 
-/// Checks that the checkpoint was made with the same configuration (except
-/// the fields that only choose where to run) and dimensions.
-fn check_compatible(sac: &Sac, header: &Header, path: &Path) -> Result<()> {
-    if header.format_version != FORMAT_VERSION {
+/// Checks that the file was made with the same configuration (except the
+/// fields that only choose where to run) and dimensions.
+fn check_compatible(
+    sac: &Sac,
+    format_version: u32,
+    config: &SacConfig,
+    dims: [usize; 2],
+    path: &Path,
+) -> Result<()> {
+    if format_version != FORMAT_VERSION {
         return Err(ckpt_err(
             path,
-            format!(
-                "format version {} (this build reads {FORMAT_VERSION})",
-                header.format_version
-            ),
+            format!("format version {format_version} (this build reads {FORMAT_VERSION})"),
         ));
     }
     for (field, saved, now) in [
-        ("observation_dim", header.observation_dim, sac.obs_dim),
-        ("action_dim", header.action_dim, sac.action_dim),
+        ("observation_dim", dims[0], sac.obs_dim),
+        ("action_dim", dims[1], sac.action_dim),
     ] {
         if saved != now {
             return Err(ckpt_err(
@@ -144,7 +199,7 @@ fn check_compatible(sac: &Sac, header: &Header, path: &Path) -> Result<()> {
         Ok(serde_json::Value::Object(m)) => m,
         _ => serde_json::Map::new(),
     };
-    let (saved, now) = (as_map(&header.config), as_map(&sac.config));
+    let (saved, now) = (as_map(config), as_map(&sac.config));
     for (key, value) in &now {
         if FREE_FIELDS.contains(&key.as_str()) {
             continue;
@@ -157,31 +212,22 @@ fn check_compatible(sac: &Sac, header: &Header, path: &Path) -> Result<()> {
             ));
         }
     }
-    let expected_params = sac.critic_numel + sac.actor_numel + 1;
-    if header.num_params != expected_params
-        || header.num_critic_params != sac.critic_numel
-        || header.buffer_width != sac.buffer.columns().width as usize
-    {
-        return Err(ckpt_err(
-            path,
-            "parameter or replay-buffer layout differs from this agent's",
-        ));
-    }
     Ok(())
 }
 
-/// Restores the agent from `dir/sac_checkpoint.bin`; the agent is left
-/// unchanged when the file is missing, corrupt or does not match.
-pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
-    let path = dir.join(CHECKPOINT_FILE);
+/// Opens `dir/name`, checks its magic line and reads its JSON header;
+/// returns the header and the reader positioned at the first blob.
+fn read_header<H: serde::de::DeserializeOwned>(
+    dir: &Path,
+    name: &str,
+    magic: &[u8],
+) -> Result<(H, BufReader<File>, PathBuf)> {
+    let path = dir.join(name);
     let file = File::open(&path).map_err(|e| Error::io(&path, e))?;
     let mut r = BufReader::with_capacity(1 << 20, file);
-    let mut magic = vec![0u8; MAGIC.len()];
-    if r.read_exact(&mut magic).is_err() || magic != MAGIC {
-        return Err(ckpt_err(
-            &path,
-            "not a waymaker SAC checkpoint (bad magic line)",
-        ));
+    let mut found = vec![0u8; magic.len()];
+    if r.read_exact(&mut found).is_err() || found != magic {
+        return Err(ckpt_err(&path, format!("not a {name} (bad magic line)")));
     }
     let mut len = [0u8; 8];
     r.read_exact(&mut len)
@@ -196,9 +242,39 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
     let mut header = vec![0u8; len];
     r.read_exact(&mut header)
         .map_err(|_| ckpt_err(&path, "file is truncated in the header"))?;
-    let header: Header = serde_json::from_slice(&header)
+    let header = serde_json::from_slice(&header)
         .map_err(|e| ckpt_err(&path, format!("header is not valid: {e}")))?;
-    check_compatible(sac, &header, &path)?;
+    Ok((header, r, path))
+}
+
+/// Fails unless `r` is at the end of the file.
+fn expect_end(r: &mut impl Read, path: &Path, after: &str) -> Result<()> {
+    let mut rest = [0u8; 1];
+    if r.read(&mut rest).map_err(|e| Error::io(path, e))? != 0 {
+        return Err(ckpt_err(
+            path,
+            format!("unexpected bytes after the {after}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Restores the agent from `dir/sac_checkpoint.bin`; the agent is left
+/// unchanged when the file is missing, corrupt or does not match.
+pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
+    let (header, mut r, path) = read_header::<Header>(dir, CHECKPOINT_FILE, MAGIC)?;
+    let dims = [header.observation_dim, header.action_dim];
+    check_compatible(sac, header.format_version, &header.config, dims, &path)?;
+    let expected_params = sac.critic_numel + sac.actor_numel + 1;
+    if header.num_params != expected_params
+        || header.num_critic_params != sac.critic_numel
+        || header.buffer_width != sac.buffer.columns().width as usize
+    {
+        return Err(ckpt_err(
+            &path,
+            "parameter or replay-buffer layout differs from this agent's",
+        ));
+    }
     if header.buffer_len > sac.buffer.capacity() {
         return Err(ckpt_err(
             &path,
@@ -215,10 +291,7 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
         &path,
         "replay buffer",
     )?;
-    let mut rest = [0u8; 1];
-    if r.read(&mut rest).map_err(|e| Error::io(&path, e))? != 0 {
-        return Err(ckpt_err(&path, "unexpected bytes after the replay buffer"));
-    }
+    expect_end(&mut r, &path, "replay buffer")?;
     sac.buffer
         .import(&rows, header.buffer_len, header.buffer_next)
         .map_err(|e| ckpt_err(&path, e.to_string()))?;
@@ -231,6 +304,28 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
     upload(&sac.adam.v, &v);
     upload(&sac.target, &target);
     sac.adam.step = header.adam_step;
+    sac.counters = header.counters;
+    sac.rng = header.rng;
+    Ok(())
+}
+
+/// Restores the policy (actor and temperature) from `dir/sac_policy.bin`,
+/// with the generator state and counters it was saved with; the critics,
+/// optimizer state and replay buffer are left as they are. The agent is
+/// left unchanged when the file is missing, corrupt or does not match.
+pub(crate) fn load_policy(sac: &mut Sac, dir: &Path) -> Result<()> {
+    let (header, mut r, path) = read_header::<PolicyHeader>(dir, POLICY_FILE, POLICY_MAGIC)?;
+    let dims = [header.observation_dim, header.action_dim];
+    check_compatible(sac, header.format_version, &header.config, dims, &path)?;
+    if header.num_actor_params != sac.actor_numel {
+        return Err(ckpt_err(&path, "actor layout differs from this agent's"));
+    }
+    let policy = read_blob(&mut r, sac.actor_numel + 1, &path, "policy")?;
+    expect_end(&mut r, &path, "policy")?;
+    let mut dst = sac
+        .params
+        .narrow(0, sac.critic_numel as i64, sac.actor_numel as i64 + 1);
+    dst.copy_(&Tensor::from_slice(&policy));
     sac.counters = header.counters;
     sac.rng = header.rng;
     Ok(())

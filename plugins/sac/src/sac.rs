@@ -672,4 +672,12 @@ impl Agent for Sac {
     fn load(&mut self, dir: &Path) -> Result<()> {
         crate::checkpoint::load(self, dir)
     }
+
+    fn save_policy(&self, dir: &Path) -> Result<()> {
+        crate::checkpoint::save_policy(self, dir)
+    }
+
+    fn load_policy(&mut self, dir: &Path) -> Result<()> {
+        crate::checkpoint::load_policy(self, dir)
+    }
 }

@@ -6,7 +6,7 @@ mod common;
 use common::{random_transition, small_agent, tiny_config};
 use rand::SeedableRng;
 use waymaker::{Agent, Error, SeededRng};
-use waymaker_sac::checkpoint::CHECKPOINT_FILE;
+use waymaker_sac::checkpoint::{CHECKPOINT_FILE, POLICY_FILE};
 use waymaker_sac::{Sac, SacConfig};
 
 #[test]
@@ -137,4 +137,43 @@ fn corrupt_or_missing_checkpoints_are_errors() {
 
     std::fs::write(&path, b"not a checkpoint at all").unwrap();
     expect_checkpoint_error(b.load(dir.path()), "magic");
+}
+
+#[test]
+fn a_saved_policy_acts_as_the_trained_agent_and_is_a_fraction_of_the_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = small_agent(tiny_config(), 5, 3, 300, 9);
+    a.train_steps(25).unwrap();
+    a.save(dir.path()).unwrap();
+    a.save_policy(dir.path()).unwrap();
+    let size = |f: &str| std::fs::metadata(dir.path().join(f)).unwrap().len();
+    assert!(size(POLICY_FILE) * 4 < size(CHECKPOINT_FILE));
+
+    let mut b = Sac::new(tiny_config(), 5, 3, 12345).unwrap();
+    b.load_policy(dir.path()).unwrap();
+    assert_eq!(a.counters(), b.counters());
+    assert_eq!(b.replay_buffer().len(), 0, "no replay buffer in a policy");
+    for obs in [[0.1, -0.2, 0.3, 0.0, 0.5], [1.0, 0.0, -1.0, 0.5, 0.2]] {
+        assert_eq!(a.act(&obs, false).unwrap(), b.act(&obs, false).unwrap());
+        assert_eq!(a.act(&obs, true).unwrap(), b.act(&obs, true).unwrap());
+    }
+    assert_eq!(a.alpha(), b.alpha());
+
+    // A policy of another shape is refused, leaving the agent as it was.
+    let mut c = Sac::new(tiny_config(), 4, 3, 1).unwrap();
+    let before = c.parameters();
+    let err = c.load_policy(dir.path()).unwrap_err();
+    assert!(
+        matches!(&err, Error::Checkpoint { message, .. } if message.contains("observation_dim")),
+        "{err}"
+    );
+    assert_eq!(c.parameters(), before);
+    // A checkpoint is not a policy file and the reverse.
+    std::fs::rename(
+        dir.path().join(CHECKPOINT_FILE),
+        dir.path().join(POLICY_FILE),
+    )
+    .unwrap();
+    let err = b.load_policy(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("magic"), "{err}");
 }
