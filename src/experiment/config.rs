@@ -31,6 +31,12 @@ pub struct Schedule {
     /// (the exploration plot, the paper's Fig. 5).
     #[serde(default = "Schedule::default_trace_env_steps")]
     pub trace_env_steps: u64,
+    /// Keep the policy (what acting needs, a fraction of a checkpoint) at
+    /// the first checkpoint after every this many env steps, in
+    /// `policies/<env steps>/`, which `eval` and `render` accept as a run;
+    /// 0 keeps none.
+    #[serde(default)]
+    pub policy_snapshot_interval: u64,
 }
 
 impl Schedule {

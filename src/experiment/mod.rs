@@ -25,7 +25,7 @@ pub use metrics::{
 };
 pub use policy::{export_policy, load_policy, LoadedPolicy, POLICY_DIR};
 pub use run_state::RunState;
-pub use trainer::{Progress, TrainObserver, Trainer};
+pub use trainer::{Progress, TrainObserver, Trainer, POLICY_SNAPSHOTS_DIR};
 pub use trajectory_reuse::{reuse_transitions, TrajectoryReuse};
 
 #[cfg(test)]

@@ -168,23 +168,44 @@ fn load_from(
 /// directory.
 pub fn export_policy(run_dir: &Path, dest: &Path) -> Result<PathBuf> {
     let policy = load_policy(run_dir)?;
-    std::fs::create_dir_all(dest).map_err(|e| Error::io(dest, e))?;
     let config = run_dir.join("config.toml");
-    let dest_config = dest.join("config.toml");
     let same_dir = match (run_dir.canonicalize(), dest.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     };
-    if !same_dir {
-        let bytes = std::fs::read(&config).map_err(|e| Error::io(&config, e))?;
-        crate::io::write_atomic(&dest_config, &bytes)?;
+    let config = if same_dir {
+        None
+    } else {
+        Some(std::fs::read(&config).map_err(|e| Error::io(&config, e))?)
+    };
+    write_policy_dir(
+        policy.agent.as_ref(),
+        &policy.state,
+        config.as_deref(),
+        dest,
+    )
+}
+
+/// Writes `dest/policy/` (the agent's [`Agent::save_policy`] files under
+/// `agent/`, the run state and a manifest, staged and then moved into
+/// place) and, when given, `dest/config.toml`; returns the policy
+/// directory.
+pub(crate) fn write_policy_dir(
+    agent: &dyn Agent,
+    state: &RunState,
+    config_toml: Option<&[u8]>,
+    dest: &Path,
+) -> Result<PathBuf> {
+    std::fs::create_dir_all(dest).map_err(|e| Error::io(dest, e))?;
+    if let Some(bytes) = config_toml {
+        crate::io::write_atomic(&dest.join("config.toml"), bytes)?;
     }
     let staged = dest.join(format!(".{POLICY_DIR}.staged"));
     if staged.exists() {
         std::fs::remove_dir_all(&staged).map_err(|e| Error::io(&staged, e))?;
     }
-    policy.agent.save_policy(&staged.join("agent"))?;
-    policy.state.save(&staged)?;
+    agent.save_policy(&staged.join("agent"))?;
+    state.save(&staged)?;
     crate::experiment::write_manifest(&staged)?;
     let out = dest.join(POLICY_DIR);
     replace_dir(&staged, &out)?;

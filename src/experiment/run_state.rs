@@ -20,6 +20,9 @@ pub struct RunState {
     pub next_eval_at: u64,
     /// Env steps at which the next checkpoint is due.
     pub next_checkpoint_at: u64,
+    /// Env steps from which the next policy snapshot is due.
+    #[serde(default)]
+    pub next_policy_snapshot_at: u64,
     /// Rows in the episode metrics.
     pub episode_rows: u64,
     /// Rows in the evaluation metrics.

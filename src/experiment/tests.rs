@@ -38,6 +38,7 @@ eval_interval = 500
 eval_episodes = 3
 checkpoint_interval = 700
 trace_env_steps = 1500
+policy_snapshot_interval = 500
 "#;
 
 fn config() -> ExperimentConfig {
@@ -106,7 +107,11 @@ fn resume_continues_exactly_with_no_gap_or_duplicate() {
     let mut bogus: EpisodeRecord = log.read::<EpisodeRecord>().unwrap()[0].clone();
     bogus.episode = 999;
     log.append(&bogus).unwrap();
+    // So is a policy snapshot taken after it.
+    let late = split.path().join(POLICY_SNAPSHOTS_DIR).join("999999");
+    std::fs::create_dir_all(&late).unwrap();
     let mut resumed = Trainer::resume(split.path()).unwrap();
+    assert!(!late.exists());
     assert_eq!(resumed.state().episodes, 7);
     resumed.run(&mut ()).unwrap();
 
@@ -119,6 +124,39 @@ fn resume_continues_exactly_with_no_gap_or_duplicate() {
     let ta = std::fs::read_to_string(whole.path().join("end_effector.csv")).unwrap();
     let tb = std::fs::read_to_string(split.path().join("end_effector.csv")).unwrap();
     assert_eq!(ta, tb);
+    assert_eq!(snapshots(whole.path()), snapshots(split.path()));
+}
+
+/// The env steps of a run's policy snapshots, ascending.
+fn snapshots(run_dir: &std::path::Path) -> Vec<u64> {
+    let mut steps: Vec<u64> = std::fs::read_dir(run_dir.join(POLICY_SNAPSHOTS_DIR))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_str().unwrap().parse().unwrap())
+                .collect()
+        })
+        .unwrap_or_default();
+    steps.sort_unstable();
+    steps
+}
+
+#[test]
+fn policy_snapshots_are_kept_at_the_first_checkpoint_of_each_interval_and_load_as_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let state = Trainer::new(config(), 3, dir.path())
+        .unwrap()
+        .run(&mut ())
+        .unwrap();
+    // Checkpoints come every 700 env steps and at the end, snapshots every
+    // 500: one at each of the three checkpoints.
+    let steps = snapshots(dir.path());
+    assert_eq!(steps.len(), 3, "{steps:?}");
+    assert!(steps[0] >= 700 && steps[1] >= 1400, "{steps:?}");
+    assert_eq!(*steps.last().unwrap(), state.counters.env_steps);
+    for s in steps {
+        let snapshot = dir.path().join(POLICY_SNAPSHOTS_DIR).join(s.to_string());
+        let policy = load_policy(&snapshot).unwrap();
+        assert_eq!(policy.state().counters.env_steps, s);
+    }
 }
 
 #[test]

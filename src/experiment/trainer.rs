@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use rand::SeedableRng;
 
-use super::policy::AGENT_STREAM;
+use super::policy::{write_policy_dir, AGENT_STREAM};
 use crate::experiment::{
     evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, write_manifest,
     EpisodeRecord, EvalRecord, ExperimentConfig, MetricMeans, MetricsLog, PlannerUsage, RunState,
@@ -23,6 +23,10 @@ const REUSE_STREAM: u64 = 0x0072_6575_7365;
 const EVAL_STREAM: u64 = 0x6576_616c_u64;
 /// Episodes averaged in the progress figures.
 const RECENT_EPISODES: usize = 20;
+
+/// The directory of a run's policy snapshots (`schedule.policy_snapshot_interval`),
+/// one `<env steps>/` directory each.
+pub const POLICY_SNAPSHOTS_DIR: &str = "policies";
 
 /// What the progress bar shows.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -149,6 +153,10 @@ impl Trainer {
         episodes_log.truncate(state.episode_rows)?;
         eval_log.truncate(state.eval_rows)?;
         truncate_trace(&run_dir.join("end_effector.csv"), state.trace_rows)?;
+        remove_snapshots_after(
+            &run_dir.join(POLICY_SNAPSHOTS_DIR),
+            state.counters.env_steps,
+        )?;
         let recent: VecDeque<EpisodeRecord> = episodes_log
             .read::<EpisodeRecord>()?
             .into_iter()
@@ -425,6 +433,16 @@ impl Trainer {
         while self.state.next_checkpoint_at <= self.state.counters.env_steps {
             self.state.next_checkpoint_at += interval;
         }
+        // Decided before the checkpoint is written, so that a run resumed
+        // from it does not take the same snapshot again.
+        let snapshot_interval = self.config.schedule.policy_snapshot_interval;
+        let steps = self.state.counters.env_steps;
+        let snapshot_due = snapshot_interval > 0
+            && steps >= self.state.next_policy_snapshot_at.max(snapshot_interval);
+        if snapshot_due {
+            self.state.next_policy_snapshot_at =
+                (steps / snapshot_interval + 1) * snapshot_interval;
+        }
         let staged = self.run_dir.join("checkpoint.staging");
         if staged.exists() {
             std::fs::remove_dir_all(&staged).map_err(|e| Error::io(&staged, e))?;
@@ -434,7 +452,24 @@ impl Trainer {
         self.agent.save(&agent_dir)?;
         self.state.save(&staged)?;
         write_manifest(&staged)?;
-        replace_dir(&staged, &self.run_dir.join("checkpoint"))
+        replace_dir(&staged, &self.run_dir.join("checkpoint"))?;
+        if snapshot_due {
+            self.snapshot_policy()?;
+        }
+        Ok(())
+    }
+
+    /// Keeps the policy in `policies/<env steps>/`, a directory that
+    /// [`load_policy`](crate::experiment::load_policy) accepts as a run.
+    fn snapshot_policy(&self) -> Result<()> {
+        let config = self.run_dir.join("config.toml");
+        let bytes = std::fs::read(&config).map_err(|e| Error::io(&config, e))?;
+        let dest = self
+            .run_dir
+            .join(POLICY_SNAPSHOTS_DIR)
+            .join(self.state.counters.env_steps.to_string());
+        write_policy_dir(self.agent.as_ref(), &self.state, Some(&bytes), &dest)?;
+        Ok(())
     }
 }
 
@@ -518,6 +553,25 @@ fn truncate_trace(path: &Path, rows: u64) -> Result<()> {
     let kept: String = text.split_inclusive('\n').take(keep).collect();
     if kept.len() != text.len() {
         write_atomic(path, kept.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Removes the policy snapshots in `dir` taken after `env_steps` (by a
+/// session whose training after its last checkpoint is being discarded).
+fn remove_snapshots_after(dir: &Path, env_steps: u64) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for entry in entries {
+        let path = entry.map_err(|e| Error::io(dir, e))?.path();
+        let taken_at = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.parse::<u64>().ok());
+        if taken_at.is_some_and(|s| s > env_steps) {
+            std::fs::remove_dir_all(&path).map_err(|e| Error::io(&path, e))?;
+        }
     }
     Ok(())
 }
