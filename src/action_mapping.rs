@@ -51,9 +51,11 @@ impl ActionMapping {
         let bad =
             |f: &str, m: &str| Err(Error::config("<config>", format!("action_mapping.{f}"), m));
         match *self {
-            ActionMapping::Linear { action_range } if !crate::error::is_positive(action_range) => {
-                bad("action_range", "expected a value > 0")
-            }
+            ActionMapping::Linear { action_range } => crate::error::require_positive(
+                "<config>",
+                "action_mapping.action_range",
+                action_range,
+            ),
             ActionMapping::Piecewise { omega, .. } if !(omega > 0.0 && omega < 1.0) => {
                 bad("omega", "expected 0 < omega < 1")
             }

@@ -112,9 +112,7 @@ impl AugmentedEnvSettings {
             );
         }
         if let PlannerFailureHandling::ClippedStep { max_step } = self.planner_failure {
-            if !crate::error::is_positive(max_step) {
-                return err("planner_failure.max_step", "expected a value > 0");
-            }
+            crate::error::require_positive("<config>", "env.planner_failure.max_step", max_step)?;
         }
         Ok(())
     }

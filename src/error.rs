@@ -138,3 +138,38 @@ impl Error {
 pub fn is_positive(x: f64) -> bool {
     x.is_finite() && x > 0.0
 }
+
+/// `Ok` when the config field `field` of `file` holds a finite value > 0;
+/// otherwise an [`Error::Config`] that names the file and the field and says
+/// what it holds and what was expected.
+///
+/// ```
+/// use waymaker::error::require_positive;
+/// assert!(require_positive("pusher.toml", "task.horizon_s", 2.0).is_ok());
+/// let err = require_positive("pusher.toml", "task.horizon_s", -1.0).unwrap_err();
+/// assert_eq!(err.to_string(), "pusher.toml: task.horizon_s: is -1; expected a finite value > 0");
+/// ```
+pub fn require_positive(file: &str, field: impl Into<String>, value: f64) -> Result<()> {
+    if is_positive(value) {
+        Ok(())
+    } else {
+        Err(Error::config(
+            file,
+            field,
+            format!("is {value}; expected a finite value > 0"),
+        ))
+    }
+}
+
+/// `Ok` when `value` (what `what` names, e.g. "control period dt") is
+/// finite and > 0; otherwise an [`Error::InvalidInput`] saying what it is
+/// and what was expected. For arguments that are not config fields.
+pub fn require_positive_input(what: &str, value: f64) -> Result<()> {
+    if is_positive(value) {
+        Ok(())
+    } else {
+        Err(Error::InvalidInput(format!(
+            "{what} is {value}; expected a finite value > 0"
+        )))
+    }
+}

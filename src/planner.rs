@@ -96,12 +96,7 @@ impl PlanningBudget {
     pub fn validate(&self) -> Result<()> {
         let err = |f: &str, m: String| Err(crate::Error::config("<config>", f, m));
         if let Some(s) = self.time_limit_s {
-            if !crate::error::is_positive(s) {
-                return err(
-                    "env.planning_budget.time_limit_s",
-                    format!("is {s}; expected a finite value > 0 (seconds)"),
-                );
-            }
+            crate::error::require_positive("<config>", "env.planning_budget.time_limit_s", s)?;
         }
         match (self.time_limit_s, self.max_iterations) {
             (_, Some(0)) => err(

@@ -92,15 +92,7 @@ impl Default for NormThreshold {
 
 impl ActionRouter for NormThreshold {
     fn validate(&self) -> Result<()> {
-        if self.eta > 0.0 && self.eta.is_finite() {
-            Ok(())
-        } else {
-            Err(Error::config(
-                "<config>",
-                "router.eta",
-                format!("eta = {} must be a finite value > 0", self.eta),
-            ))
-        }
+        crate::error::require_positive("<config>", "router.eta", self.eta)
     }
     fn route(&self, _action: &[f64], displacement: &[f64]) -> Route {
         if linf_norm(displacement) > self.eta {

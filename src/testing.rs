@@ -498,13 +498,7 @@ pub struct FixedStepParameterizerConfig {
 #[typetag::serde(name = "fixed_step")]
 impl crate::TimeParameterizerConfig for FixedStepParameterizerConfig {
     fn build(&self) -> Result<Box<dyn TimeParameterizer>> {
-        if !crate::error::is_positive(self.max_step) {
-            return Err(crate::Error::config(
-                "<config>",
-                "time_parameterizer.max_step",
-                "expected a value > 0",
-            ));
-        }
+        crate::error::require_positive("<config>", "time_parameterizer.max_step", self.max_step)?;
         Ok(Box::new(FixedStepParameterizer::new(self.max_step)))
     }
 }

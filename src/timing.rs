@@ -40,14 +40,8 @@ impl MotionLimits {
         }
         for (name, v) in groups {
             Error::check_dim(&format!("motion limits ({name})"), dof, v.len())?;
-            if let Some((i, x)) = v
-                .iter()
-                .enumerate()
-                .find(|(_, x)| !(x.is_finite() && **x > 0.0))
-            {
-                return Err(Error::InvalidInput(format!(
-                    "{name} limit of joint {i} is {x}; expected a finite value > 0"
-                )));
+            for (i, &x) in v.iter().enumerate() {
+                crate::error::require_positive_input(&format!("{name} limit of joint {i}"), x)?;
             }
         }
         Ok(())

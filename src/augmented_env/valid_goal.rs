@@ -4,6 +4,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::error::require_positive;
 use crate::space::{distance, linf_norm};
 use crate::{JointLimits, Result, SeededRng, StateValidityChecker};
 
@@ -76,9 +77,7 @@ impl InvalidTargetHandling {
                 samples_per_ring,
                 ..
             } => {
-                if !crate::error::is_positive(max_distance) {
-                    return err("max_distance", "expected a finite value > 0 (rad)");
-                }
+                require_positive("<config>", "env.invalid_target.max_distance", max_distance)?;
                 if rings == 0 {
                     return err("rings", "expected at least 1");
                 }
@@ -88,9 +87,7 @@ impl InvalidTargetHandling {
                 Ok(())
             }
             InvalidTargetHandling::BackOff { step, max_tries } => {
-                if !crate::error::is_positive(step) {
-                    return err("step", "expected a finite value > 0 (rad)");
-                }
+                require_positive("<config>", "env.invalid_target.step", step)?;
                 if max_tries == 0 {
                     return err("max_tries", "expected at least 1");
                 }

@@ -16,6 +16,7 @@
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
+use waymaker::error::require_positive;
 use waymaker::{Error, Result, Simulator, TaskConfig};
 
 use crate::geometry::{ArmGeometry, Obstacle, Region};
@@ -381,13 +382,7 @@ impl PusherConfig {
             ("success_threshold", self.success_threshold),
             ("object_radius", self.object_radius),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::config(
-                    CONFIG_FILE,
-                    field,
-                    format!("is {v}; expected a finite value > 0"),
-                ));
-            }
+            require_positive(CONFIG_FILE, field, v)?;
         }
         for (field, v) in [
             ("min_object_goal_distance", self.min_object_goal_distance),
@@ -416,15 +411,7 @@ impl PusherConfig {
 }
 
 fn check_threshold(v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::config(
-            CONFIG_FILE,
-            "success_threshold",
-            format!("is {v}; expected a finite value > 0"),
-        ))
-    }
+    require_positive(CONFIG_FILE, "success_threshold", v)
 }
 
 /// `type = "reacher-4obs"`: reach a goal behind four obstacles.

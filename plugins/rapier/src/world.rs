@@ -24,6 +24,7 @@ use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{ArmGeometry, Obstacle, MAX_JOINTS};
+use waymaker::error::require_positive;
 use waymaker::{Error, Result};
 
 /// Physics settings of a task; the defaults are the tuned ones that the
@@ -106,13 +107,7 @@ impl PhysicsSettings {
             ("object_density", self.object_density),
         ];
         for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::config(
-                    file,
-                    format!("physics.{name}"),
-                    format!("is {v}; expected a finite value > 0"),
-                ));
-            }
+            require_positive(file, format!("physics.{name}"), v)?;
         }
         let non_negative = [
             ("object_linear_damping", self.object_linear_damping),

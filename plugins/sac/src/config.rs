@@ -2,6 +2,7 @@
 //! defaults, selectable in TOML as `type = "sac"`.
 
 use serde::{Deserialize, Serialize};
+use waymaker::error::require_positive;
 use waymaker::{Agent, AgentConfig, AgentContext, Error, Result};
 
 /// Where the networks and the replay buffer live.
@@ -158,23 +159,20 @@ impl SacConfig {
                 "expected at least one layer, every width >= 1",
             );
         }
-        for (name, lr) in [
+        for (name, v) in [
             ("actor_lr", self.actor_lr),
             ("critic_lr", self.critic_lr),
             ("alpha_lr", self.alpha_lr),
+            ("adam_eps", self.adam_eps),
+            ("initial_alpha", self.initial_alpha),
         ] {
-            if !(lr > 0.0 && lr.is_finite()) {
-                return bad(name, "expected a finite value > 0");
-            }
+            require_positive("<config>", format!("agent.{name}"), v)?;
         }
         if !(0.0..1.0).contains(&self.adam_beta1) {
             return bad("adam_beta1", "expected 0 <= beta1 < 1");
         }
         if !(0.0..1.0).contains(&self.adam_beta2) {
             return bad("adam_beta2", "expected 0 <= beta2 < 1");
-        }
-        if self.adam_eps.is_nan() || self.adam_eps <= 0.0 {
-            return bad("adam_eps", "expected a value > 0");
         }
         if self.batch_size == 0 {
             return bad("batch_size", "expected a value >= 1");
@@ -190,9 +188,6 @@ impl SacConfig {
         }
         if !(self.updates_per_step >= 0.0 && self.updates_per_step.is_finite()) {
             return bad("updates_per_step", "expected a finite value >= 0");
-        }
-        if !(self.initial_alpha > 0.0 && self.initial_alpha.is_finite()) {
-            return bad("initial_alpha", "expected a finite value > 0");
         }
         if let Some(h) = self.target_entropy {
             if !h.is_finite() {

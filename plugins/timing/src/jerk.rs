@@ -15,6 +15,7 @@
 //!   own state at the window's centre: a stated bound on the deviation from
 //!   the planned path, at the price of `T_f` more seconds.
 
+use waymaker::error::require_positive_input;
 use waymaker::{Error, MotionLimits, Result};
 
 use crate::timed::ContinuousTrajectory;
@@ -47,11 +48,7 @@ impl JerkProfile {
             ("acceleration limit", a_max),
             ("jerk limit", j_max),
         ] {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(Error::InvalidInput(format!(
-                    "jerk-limited move: {name} is {x}; expected a finite value > 0"
-                )));
-            }
+            require_positive_input(&format!("jerk-limited move: {name}"), x)?;
         }
         // Time to accelerate from rest to `v` (jerk, constant, jerk phases).
         let ramp = |v: f64| -> (f64, f64) {
@@ -138,15 +135,7 @@ impl PointToPointMove {
         Error::check_dim("point-to-point move (goal)", dof, goal.len())?;
         Error::check_dim("point-to-point move (jerk limits)", dof, jerk.len())?;
         limits.validate(dof)?;
-        if let Some((i, x)) = jerk
-            .iter()
-            .enumerate()
-            .find(|(_, x)| !(x.is_finite() && **x > 0.0))
-        {
-            return Err(Error::InvalidInput(format!(
-                "jerk limit of joint {i} is {x}; expected a finite value > 0"
-            )));
-        }
+        check_jerk_limits(jerk)?;
         if start.iter().chain(goal).any(|x| !x.is_finite()) {
             return Err(Error::InvalidInput(
                 "point-to-point move: start or goal is not finite".into(),
@@ -376,11 +365,7 @@ pub fn smooth(
     let dof = trajectory.dof();
     limits.validate(dof)?;
     Error::check_dim("jerk limits", dof, jerk.len())?;
-    if !(max_deviation.is_finite() && max_deviation > 0.0) {
-        return Err(Error::InvalidInput(format!(
-            "max_deviation is {max_deviation}; expected a finite value > 0"
-        )));
-    }
+    require_positive_input("max_deviation", max_deviation)?;
     let kappa = acceleration_scale(&limits.acceleration, jerk, max_deviation)?;
     let acc: Vec<f64> = limits.acceleration.iter().map(|a| a * kappa).collect();
     let window = filter_window(&acc, jerk);
@@ -392,19 +377,19 @@ pub fn smooth(
     Ok(SmoothedTrajectory::new(inner, window, &acc))
 }
 
+/// Checks that every joint's jerk limit is finite and > 0.
+fn check_jerk_limits(jerk: &[f64]) -> Result<()> {
+    for (i, &x) in jerk.iter().enumerate() {
+        require_positive_input(&format!("jerk limit of joint {i}"), x)?;
+    }
+    Ok(())
+}
+
 /// The factor `κ ≤ 1` on the accelerations such that the box window that
 /// the jerk limit needs, `T_f = max_i 2 κ a_i / j_i`, moves the motion by at
 /// most `‖κ a‖ T_f² / 24 ≤ max_deviation`.
 pub fn acceleration_scale(acceleration: &[f64], jerk: &[f64], max_deviation: f64) -> Result<f64> {
-    if let Some((i, x)) = jerk
-        .iter()
-        .enumerate()
-        .find(|(_, x)| !(x.is_finite() && **x > 0.0))
-    {
-        return Err(Error::InvalidInput(format!(
-            "jerk limit of joint {i} is {x}; expected a finite value > 0"
-        )));
-    }
+    check_jerk_limits(jerk)?;
     let t0 = filter_window(acceleration, jerk);
     let norm = acceleration.iter().map(|a| a * a).sum::<f64>().sqrt();
     Ok((24.0 * max_deviation / (norm * t0 * t0)).cbrt().min(1.0))

@@ -14,6 +14,7 @@
 //! ```
 
 use serde::{Deserialize, Serialize};
+use waymaker::error::{require_positive, require_positive_input};
 use waymaker::{
     Error, JointPath, MotionLimits, Result, TimeParameterizer, TimeParameterizerConfig, Trajectory,
 };
@@ -89,14 +90,11 @@ impl ToppConfig {
                 "is 0; expected at least 1 (1: no refinement)",
             ));
         }
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(Error::config(
-                "<time_parameterizer>",
-                format!("{kind}.tolerance"),
-                format!("is {}; expected a finite value > 0", self.tolerance),
-            ));
-        }
-        Ok(())
+        require_positive(
+            "<time_parameterizer>",
+            format!("{kind}.tolerance"),
+            self.tolerance,
+        )
     }
 }
 
@@ -245,13 +243,7 @@ impl TimeParameterizerConfig for JerkLimitedConfig {
             ("max_deviation", self.max_deviation),
             ("jerk_per_acceleration", self.jerk_per_acceleration),
         ] {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(Error::config(
-                    "<time_parameterizer>",
-                    format!("jerk_limited.{field}"),
-                    format!("is {x}; expected a finite value > 0"),
-                ));
-            }
+            require_positive("<time_parameterizer>", format!("jerk_limited.{field}"), x)?;
         }
         self.topp.check("jerk_limited.topp")?;
         Ok(Box::new(JerkLimitedParameterizer {
@@ -408,11 +400,5 @@ impl TimeParameterizer for JerkLimitedParameterizer {
 }
 
 fn check_dt(dt: f64) -> Result<()> {
-    if dt.is_finite() && dt > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::InvalidInput(format!(
-            "control period dt is {dt}; expected a finite value > 0"
-        )))
-    }
+    require_positive_input("control period dt", dt)
 }

@@ -1,5 +1,6 @@
 //! Continuous-time trajectories and their sampling at the control period.
 
+use waymaker::error::require_positive_input;
 use waymaker::{Error, MotionLimits, Result, Trajectory};
 
 use crate::curve::PathCurve;
@@ -27,11 +28,7 @@ pub fn sample_count(duration: f64, dt: f64) -> usize {
 /// state at `(k + 1) dt` (the start, `t = 0`, is not included); the last
 /// sample is the exact end position at rest, at `ceil(duration / dt) dt`.
 pub fn sample(traj: &dyn ContinuousTrajectory, dt: f64) -> Result<Trajectory> {
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(Error::InvalidInput(format!(
-            "control period dt is {dt}; expected a finite value > 0"
-        )));
-    }
+    require_positive_input("control period dt", dt)?;
     let duration = traj.duration();
     if !duration.is_finite() || duration < 0.0 {
         return Err(Error::Solver(format!(

@@ -116,6 +116,7 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use serde::{Deserialize, Serialize};
+use waymaker::error::require_positive_input;
 use waymaker::{Error, MotionLimits, Result};
 
 use crate::curve::PathCurve;
@@ -215,12 +216,7 @@ pub fn solve(
 ) -> Result<(TimedPath, ToppStats)> {
     let dof = curve.dof();
     limits.validate(dof)?;
-    if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
-        return Err(Error::InvalidInput(format!(
-            "topp tolerance is {}; expected a finite value > 0",
-            settings.tolerance
-        )));
-    }
+    require_positive_input("topp tolerance", settings.tolerance)?;
     if settings.refine_factor == 0 {
         return Err(Error::InvalidInput(
             "topp refine_factor is 0; expected at least 1 (1: no refinement)".into(),
