@@ -29,16 +29,12 @@
 //!
 //! The cone program is solved on [`topp::DEFAULT_GRID_POINTS`] = 40 points
 //! (graded towards the rest points) and its solution refined on a 12× finer
-//! grid ([`topp::DEFAULT_REFINE_FACTOR`], 469 points; see [`topp`] for the
-//! trade-off table). On `shared/bench/topp_paths.json` the largest per-path
-//! excess over the 2000-point program (median 19.899 s) is 0.08 % (median
-//! duration 19.911 s; TOPP-RA 19.93 s), at a median 1.05 ms per path, about
-//! 70 % of it in the cone program; on 200 random paths of the same kind
-//! 0.09 %. Without the refinement
-//! (`refine_factor = 1`) the program itself needs about 190 points for
-//! 0.45 %, at about eight times the compute time. The duration converges
-//! from above, because the limits hold on the continuous motion, so the
-//! 2000-point value is an upper bound of the continuous optimum.
+//! grid ([`topp::DEFAULT_REFINE_FACTOR`], 469 points): a small program
+//! refined on a fine grid comes closer to a much larger program than the
+//! larger program alone, for less compute (`docs/results.md`, time
+//! parameterization, has the measured trade-off). The duration converges
+//! from above, because the limits hold on the continuous motion, so a
+//! fine-grid duration is an upper bound of the continuous optimum.
 #![warn(missing_docs)]
 
 pub mod bench;

@@ -64,54 +64,10 @@
 //! `x_k` rises), and a final check of every constraint removes rounding by a
 //! uniform scaling. `F = 1` returns the program's solution unchanged.
 //!
-//! What each part contributes, measured on the benchmark paths with the
-//! defaults: the 40-point program alone (0.74 ms, about 70 % of the
-//! compute) is 3.9 % slower than the 2000-point program (median; 5.0 % at
-//! most); the refinement on the 469-point grid (another 0.3 ms, 4 sweeps in
-//! the median) brings that to 0.06 % (0.08 % at most). The program supplies
-//! a start close to the optimum, from which the ascent converges in few
-//! sweeps, and a floor: the result is never slower than the `N`-point
-//! optimum, which the ascent alone would not guarantee (the constraints
-//! couple `b_k` and `b_{k+1}`, so coordinate ascent could in principle stall
-//! below the optimum). Smaller programs refined further are faster still
-//! (`N = 20, F = 24`: 0.59 ms) but leave the program less of the work; the
-//! default keeps the cone program the main part of the solve.
-//!
-//! **Grid size** (issue #5: within 0.5 % of TOPP-RA's durations, median
-//! compute ≤ 2.4 ms). Measured with the `topp_tradeoff` example on
-//! `shared/bench/topp_paths.json` (20 paths, 8 waypoints) and on 200 random
-//! paths of the same kind (seed 7); CPU time per path, one thread, best of 3,
-//! median over the paths, on the 2-core development machine (load ≈ 2.5, so
-//! compare rows rather than absolute figures); excess duration over the
-//! 2000-point program without refinement (gap tolerance `1e-7`; file median
-//! 19.899 s, TOPP-RA 19.93 s), median / largest over the paths:
-//!
-//! | `N` | `F` | CPU ms (file) | excess % (file) | excess % (random) |
-//! |----:|----:|----:|----:|----:|
-//! | 60 | 1 (program alone) | 1.44 | 1.72 / 2.16 | 1.72 / 2.50 |
-//! | 220 | 1 (program alone) | 5.59 | 0.26 / 0.37 | 0.25 / 0.34 |
-//! | 60 | 4 (previous default, 2 sweeps, tol `1e-4`) | 1.64 | 0.20 / 0.31 | 0.22 / 0.30 |
-//! | 30 | 12 | 0.73 | 0.11 / 0.21 | 0.12 / 0.20 |
-//! | 30 | 16 | 0.80 | 0.06 / 0.11 | 0.07 / 0.11 |
-//! | **40** | **12** (default) | **1.05** | **0.06 / 0.08** | **0.06 / 0.09** |
-//! | 18 | 24 | 0.52 | 0.08 / 0.13 | 0.09 / 0.13 |
-//! | 20 | 16 | 0.50 | 0.16 / 0.24 | 0.17 / 0.25 |
-//! | 20 | 20 | 0.54 | 0.10 / 0.16 | 0.11 / 0.16 |
-//! | 20 | 24 | 0.59 | 0.07 / 0.11 | 0.07 / 0.11 |
-//! | 20 | 32 | 0.69 | 0.03 / 0.06 | 0.04 / 0.06 |
-//!
-//! For a given compute time a small program refined on a much finer grid
-//! beats a larger program refined less: the refinement costs about 0.6 µs
-//! per fine point, the program about 15 µs per point. `N = 40, F = 12` keeps
-//! every duration within 0.09 % of the 2000-point program at about 60 % of
-//! the previous default's compute time, with the cone program doing most of
-//! the work. (Measured with `N = 20, F = 24`: on random paths with 15
-//! waypoints, more pieces on the same `N`, within 0.19 %, previous default
-//! 1.1 %; with 4 waypoints within 0.08 %; as straight segments with stops
-//! at the corners within 0.04 %. The test
-//! `default_settings_stay_within_half_a_percent_of_a_fine_program_on_random_paths`
-//! checks the defaults on such paths.) The largest dense-sampled limit
-//! ratio is `1 + 1e-14` throughout.
+//! `docs/results.md` (time parameterization) has the measured trade-off
+//! between the program's size `N` and the refinement factor `F` behind the
+//! defaults (`N = 40`, `F = 12`): what each part contributes and how close
+//! each choice comes to a 2000-point program.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};

@@ -230,7 +230,7 @@ fn default_settings_stay_within_half_a_percent_of_a_fine_program_on_random_paths
             let (timed, _) = topp::solve(&curve, &limits, &ToppSettings::default()).unwrap();
             let (reference, _) = topp::solve(&curve, &limits, &fine).unwrap();
             let excess = timed.duration() / reference.duration() - 1.0;
-            // Measured up to 0.21 % (see the topp module docs).
+            // Measured up to 0.21 % (docs/results.md, time parameterization).
             assert!(
                 excess < 0.005,
                 "{waypoints} waypoints: {} vs {} ({excess})",
