@@ -1,4 +1,4 @@
-//! `waymaker bench plan`: the planner benchmark of `shared/bench/README.md`.
+//! `waymaker bench plan`: the planner benchmark on a planning scene (`docs/bench-formats.md`).
 
 use std::path::PathBuf;
 

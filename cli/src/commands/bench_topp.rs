@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Benchmark the time-optimal path parameterization.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The paths file (format in shared/bench/README.md).
+    /// The paths file (format in docs/bench-formats.md).
     #[arg(long)]
     pub paths: PathBuf,
     /// Grid points of the cone program per path.

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 /// `scene`, `n_states`, `ns_per_check`, `valid_fraction` (and more).
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Planning-scene file (the format of shared/bench/README.md).
+    /// Planning-scene file (the format of docs/bench-formats.md).
     #[arg(long)]
     pub scene: PathBuf,
     /// Number of random states to check.

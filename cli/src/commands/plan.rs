@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 /// Solve every query of a scene file and write the solutions in the path-file
-/// format of `shared/bench/README.md` (`states: null` for a query not solved
+/// format of `docs/bench-formats.md` (`states: null` for a query not solved
 /// within the scene's time limit). Prints a JSON summary.
 #[derive(clap::Args, Debug)]
 pub struct Args {

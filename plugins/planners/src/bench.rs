@@ -1,7 +1,8 @@
-//! The planner benchmark of `shared/bench/README.md`: solve every query of a
-//! scene file on one thread and report success rate, solve times, raw and
-//! simplified path lengths and validity checks per query; and the solver
-//! behind `waymaker plan`, which writes the README's path-file format.
+//! The planner benchmark on a planning scene (`docs/bench-formats.md`):
+//! solve every query of a scene file on one thread and report success
+//! rate, solve times, raw and simplified path lengths and validity checks
+//! per query; and the solver behind `waymaker plan`, which writes the path
+//! file of the same page.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -27,7 +28,7 @@ pub const PLANNER_NAMES: [&str; 4] = ["rrt_connect", "prm", "lazy_prm", "interpo
 /// Time allowed for building a roadmap up-front (the learning phase).
 pub const ROADMAP_BUILD_LIMIT_S: f64 = 60.0;
 
-/// Figures of one (scene, planner) run, with the README's keys.
+/// Figures of one (scene, planner) run, with the keys of `docs/bench-formats.md`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanBenchmark {
     /// Scene name.
@@ -286,7 +287,7 @@ pub fn load_scene(scene_path: &Path) -> Result<PlanningScene> {
 
 /// Benchmarks `planner_name` (a name of [`PLANNER_NAMES`] or a TOML planner
 /// config file) on every query of the scene file, one thread, and returns
-/// the README's figures. Solve time is planning only; simplification is
+/// the figures of `docs/bench-formats.md`. Solve time is planning only; simplification is
 /// timed and counted separately. Every path is verified afterwards with the
 /// scene's own in-order motion validator (`invalid_paths`).
 pub fn plan_benchmark(scene_path: &Path, planner_name: &str, seed: u64) -> Result<PlanBenchmark> {

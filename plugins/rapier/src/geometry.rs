@@ -19,7 +19,7 @@ pub const MAX_JOINTS: usize = 16;
 
 /// A planar serial arm: revolute joints whose angles are relative to the
 /// previous link; link `i` is a capsule of length `link_lengths[i]` and radius
-/// `link_radius` (the `../shared/bench/README.md` kinematics).
+/// `link_radius` (the planning-scene kinematics of `docs/bench-formats.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmGeometry {
     /// Position of joint 0 in the plane.

@@ -1,4 +1,4 @@
-//! The validity-check benchmark of `shared/bench/README.md`:
+//! The validity-check benchmark on a planning scene (`docs/bench-formats.md`):
 //! `{"scene", "n_states", "ns_per_check", "valid_fraction"}` over uniform
 //! random states within the joint limits, one thread.
 

@@ -1,4 +1,4 @@
-//! The path-file format (`shared/bench/README.md`): a planner's solutions to
+//! The path-file format (`docs/bench-formats.md`): a planner's solutions to
 //! a scene's queries, one entry per query in query order, `states: null` for
 //! a query not solved.
 

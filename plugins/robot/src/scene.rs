@@ -1,4 +1,4 @@
-//! The shared planning-scene format (`shared/bench/README.md`): a planar
+//! The planning-scene format (`docs/bench-formats.md`): a planar
 //! capsule-link arm, rectangle obstacles, a motion resolution, a time limit
 //! and start/goal queries.
 //!

@@ -1,5 +1,5 @@
 //! The TOPP benchmark on a `topp_paths.json` file (format in
-//! `shared/bench/README.md`): each path is the not-a-knot cubic spline through
+//! `docs/bench-formats.md`): each path is the not-a-knot cubic spline through
 //! its waypoints, timed under the file's limits.
 
 use std::path::Path;
@@ -49,7 +49,7 @@ pub struct ToppPathResult {
     pub output_grid_points: usize,
 }
 
-/// The benchmark's report (the keys of `shared/bench/README.md` and more).
+/// The benchmark's report (the keys of `docs/bench-formats.md` and more).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ToppBenchReport {
     /// Per-path figures.
