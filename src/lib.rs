@@ -13,8 +13,9 @@
 //! Gymnasium-like environment.
 //!
 //! This crate holds the traits, the environment, the routers, the action
-//! mappings, the config registry and the experiment loop. Implementations
-//! (planners, simulators, agents, parameterizers) live in plugin crates.
+//! mappings and the config registry. Implementations (planners, simulators,
+//! agents, parameterizers) live in plugin crates, the experiment runner
+//! (configs, trainer, run directories) in `waymaker-experiment`.
 //!
 //! ```
 //! use waymaker::prelude::*;
@@ -40,7 +41,6 @@ pub mod augmented_env;
 pub mod config;
 pub mod counters;
 pub mod error;
-pub mod experiment;
 pub mod io;
 pub mod path;
 pub mod planner;

@@ -6,8 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
-use waymaker::experiment::ExperimentConfig;
 use waymaker::Error;
+use waymaker_experiment::ExperimentConfig;
 // Link the plugins so that their typetag registrations are present.
 use waymaker_planners as _;
 use waymaker_rapier as _;

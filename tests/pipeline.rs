@@ -2,11 +2,11 @@
 //! crate's checker, RRT-Connect, TOPP and SAC.
 
 use rand::{Rng, SeedableRng};
-use waymaker::experiment::{EpisodeRecord, ExperimentConfig, MetricsLog, TrainObserver, Trainer};
 use waymaker::{
     AlwaysPlan, AugmentedEnv, PlannerConfig, PlannerStatus, SeededRng, StateValidityChecker,
     TimeParameterizerConfig,
 };
+use waymaker_experiment::{EpisodeRecord, ExperimentConfig, MetricsLog, TrainObserver, Trainer};
 use waymaker_robot::{PathEntry, PathFile, PathVerdict};
 
 /// Planner actions on Pusher-4obs: every accepted goal is valid under the

@@ -3,8 +3,8 @@
 //! obstacle or folded onto itself) never doom a plan, and planned motions
 //! are about as fast per radian as direct steps.
 
-use waymaker::experiment::ExperimentConfig;
 use waymaker::{AugmentedEnv, MotionValidator, PlannerStatus};
+use waymaker_experiment::ExperimentConfig;
 // Link the plugins so that their typetag registrations are present.
 use waymaker_planners as _;
 use waymaker_rapier as _;

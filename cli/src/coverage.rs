@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use waymaker::experiment::CsvTable;
+use waymaker_experiment::CsvTable;
 
 /// Side of the cells that are stored and drawn, in metres. Coverage can be
 /// counted at any whole multiple of it.

@@ -1,9 +1,9 @@
 //! Loading a config given on the command line: a file, or a preset name
-//! (the presets live in [`waymaker::experiment::presets`]).
+//! (the presets live in [`waymaker_experiment::presets`]).
 
 use anyhow::Result;
-use waymaker::experiment::presets::{self, preset_text};
-use waymaker::experiment::ExperimentConfig;
+use waymaker_experiment::presets::{self, preset_text};
+use waymaker_experiment::ExperimentConfig;
 
 use crate::commands::usage;
 

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use waymaker::experiment::{EvalRecord, Progress, TrainObserver};
+use waymaker_experiment::{EvalRecord, Progress, TrainObserver};
 
 /// Shows progress with indicatif and stops at Ctrl-C (at the next episode
 /// boundary, after a checkpoint). A second Ctrl-C exits at once; the last

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use waymaker::experiment::CsvTable;
+use waymaker_experiment::CsvTable;
 
 use crate::plots::{human_steps, Band};
 

@@ -16,8 +16,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
-use waymaker::experiment::{presets, EnvConfig};
 use waymaker::{AugmentedEnv, AugmentedStep, Error, PlannerStatus, Route, SeededRng};
+use waymaker_experiment::{presets, EnvConfig};
 
 /// Names one item of each plugin crate so that the linker keeps their
 /// typetag registrations (tasks, planners, time parameterizers).

@@ -3,7 +3,7 @@
 use anyhow::Result;
 
 use crate::presets::load;
-use waymaker::experiment::presets::{preset_text, PRESETS};
+use waymaker_experiment::presets::{preset_text, PRESETS};
 
 /// Preset configs.
 #[derive(clap::Subcommand, Debug)]

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use waymaker::experiment::{evaluate_both, load_policy, EvalMode};
+use waymaker_experiment::{evaluate_both, load_policy, EvalMode};
 
 /// Evaluate a run's policy from its last checkpoint over K episodes, with
 /// sampled (stochastic) and deterministic actions, and print the success

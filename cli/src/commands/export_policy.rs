@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use waymaker::experiment::export_policy;
+use waymaker_experiment::export_policy;
 
 /// Write a run's trained policy (from its last checkpoint) into
 /// `DEST_DIR/policy/`, with the run's `config.toml` beside it: a directory

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use waymaker::counters::DurationHistogram;
-use waymaker::experiment::{
+use waymaker_experiment::{
     EpisodeRecord, EvalMode, EvalRecord, MetricMeans, MetricsLog, PlannerUsage,
 };
 

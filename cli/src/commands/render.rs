@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use waymaker::experiment::{load_policy, EvalMode, LoadedPolicy};
+use waymaker_experiment::{load_policy, EvalMode, LoadedPolicy};
 use waymaker_rapier::render::{EpisodeFrame, EpisodeRecorder};
 use waymaker_rapier::PlanarTask;
 

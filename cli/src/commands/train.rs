@@ -3,12 +3,12 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use waymaker::experiment::{EvalMode, EvalRecord, EvalSummary, MetricsLog, Trainer};
+use waymaker_experiment::{EvalMode, EvalRecord, EvalSummary, MetricsLog, Trainer};
 
 use crate::plots::{save_both, Band, LearningCurve};
 use crate::presets::load;
 use crate::progress::BarObserver;
-use waymaker::experiment::presets::DEFAULT_PRESET;
+use waymaker_experiment::presets::DEFAULT_PRESET;
 
 /// Train an agent and write metrics, checkpoints, the resolved config and a
 /// learning-curve plot under `runs/<name>/<seed>/` (or `--out`).

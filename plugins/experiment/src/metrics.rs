@@ -7,15 +7,15 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result};
+use waymaker::{Error, Result};
 
 /// Named task measurements of one state, by name (see
-/// [`Simulator::task_metrics`](crate::Simulator::task_metrics)).
+/// [`Simulator::task_metrics`](waymaker::Simulator::task_metrics)).
 pub type TaskMetrics = BTreeMap<String, f64>;
 
-/// [`Simulator::task_metrics`](crate::Simulator::task_metrics) of `sim`,
+/// [`Simulator::task_metrics`](waymaker::Simulator::task_metrics) of `sim`,
 /// as a record field.
-pub fn task_metrics_of(sim: &dyn crate::Simulator) -> TaskMetrics {
+pub fn task_metrics_of(sim: &dyn waymaker::Simulator) -> TaskMetrics {
     sim.task_metrics()
         .into_iter()
         .map(|(name, value)| (name.to_string(), value))
@@ -26,7 +26,7 @@ pub fn task_metrics_of(sim: &dyn crate::Simulator) -> TaskMetrics {
 /// metrics of a set of episodes, an agent's update statistics.
 ///
 /// ```
-/// use waymaker::experiment::MetricMeans;
+/// use waymaker_experiment::MetricMeans;
 /// let mut m = MetricMeans::default();
 /// m.add([("d", 1.0)]);
 /// m.add([("d", 3.0)]);
@@ -89,7 +89,7 @@ pub struct EpisodeRecord {
     pub episode_actions: u64,
     /// Whether the task was solved.
     pub success: bool,
-    /// The simulator's [`task_metrics`](crate::Simulator::task_metrics)
+    /// The simulator's [`task_metrics`](waymaker::Simulator::task_metrics)
     /// after the reset (CSV columns `task_at_start_<name>`).
     #[serde(default)]
     pub task_at_start: TaskMetrics,
@@ -114,7 +114,7 @@ pub struct EpisodeRecord {
     /// (SAC: `critic_loss`, `actor_loss`, `alpha_loss`, `alpha`, `entropy`,
     /// `q_mean`; CSV columns `agent_<name>`); empty before learning starts.
     #[serde(default)]
-    pub agent: crate::Metrics,
+    pub agent: waymaker::Metrics,
     /// Seconds spent planning in the episode (part of `env_time_s`).
     pub planning_time_s: f64,
     /// Seconds in the environment's steps: physics, planning and time
@@ -171,13 +171,13 @@ pub struct PlannerUsage {
     pub mean_planner_duration: f64,
     /// Successful planner actions by `H` (CSV columns `h_…`).
     #[serde(rename = "h")]
-    pub durations: crate::counters::DurationHistogram,
+    pub durations: waymaker::counters::DurationHistogram,
 }
 
 impl PlannerUsage {
     /// The usage recorded in counters accumulated over an interval (see
-    /// [`Counters::since`](crate::Counters::since)).
-    pub fn from_counters(c: &crate::Counters) -> Self {
+    /// [`Counters::since`](waymaker::Counters::since)).
+    pub fn from_counters(c: &waymaker::Counters) -> Self {
         Self {
             planner_actions: c.planner_actions,
             straight_line: c.straight_line_actions,
@@ -323,9 +323,9 @@ impl MetricsLog {
                 rewritten.push_str(&pad);
                 rewritten.push('\n');
             }
-            crate::io::write_atomic(&self.csv, rewritten.as_bytes())?;
+            waymaker::io::write_atomic(&self.csv, rewritten.as_bytes())?;
         } else if old_width == 0 {
-            crate::io::write_atomic(&self.csv, (header.join(",") + "\n").as_bytes())?;
+            waymaker::io::write_atomic(&self.csv, (header.join(",") + "\n").as_bytes())?;
         }
         Ok(header)
     }
@@ -394,7 +394,7 @@ fn truncate_lines(path: &Path, keep: u64) -> Result<()> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let kept: String = text.split_inclusive('\n').take(keep as usize).collect();
     if kept.len() != text.len() {
-        crate::io::write_atomic(path, kept.as_bytes())?;
+        waymaker::io::write_atomic(path, kept.as_bytes())?;
     }
     Ok(())
 }

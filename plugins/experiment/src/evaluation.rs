@@ -4,9 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::{MetricMeans, PlannerUsage, TaskMetrics};
-use crate::rng::derive_seed;
-use crate::{Agent, AugmentedEnv, Result};
+use crate::{MetricMeans, PlannerUsage, TaskMetrics};
+use waymaker::rng::derive_seed;
+use waymaker::{Agent, AugmentedEnv, Result};
 
 /// How the policy picks its actions during an evaluation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -23,7 +23,7 @@ impl EvalMode {
     pub const BOTH: [EvalMode; 2] = [EvalMode::Stochastic, EvalMode::Deterministic];
 
     /// Whether the policy samples its actions in this mode (the `explore`
-    /// argument of [`Agent::act`](crate::Agent::act)).
+    /// argument of [`Agent::act`](waymaker::Agent::act)).
     pub fn explore(self) -> bool {
         self == EvalMode::Stochastic
     }
@@ -86,7 +86,7 @@ impl EvalRecord {
 /// The 95 % Wilson score interval of `successes` out of `n`.
 ///
 /// ```
-/// let (lo, hi) = waymaker::experiment::wilson_interval(9, 10);
+/// let (lo, hi) = waymaker_experiment::wilson_interval(9, 10);
 /// assert!(lo > 0.55 && lo < 0.6 && hi > 0.98 && hi <= 1.0);
 /// ```
 pub fn wilson_interval(successes: usize, n: usize) -> (f64, f64) {
@@ -111,7 +111,7 @@ pub fn evaluate(
     episodes: usize,
     seed: u64,
     mode: EvalMode,
-    mut on_step: impl FnMut(usize, &crate::AugmentedStep),
+    mut on_step: impl FnMut(usize, &waymaker::AugmentedStep),
 ) -> Result<EvalSummary> {
     let mut successes = 0;
     let mut total_return = 0.0;

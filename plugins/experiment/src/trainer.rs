@@ -9,13 +9,13 @@ use std::time::Instant;
 use rand::SeedableRng;
 
 use super::policy::{write_policy_dir, AGENT_STREAM};
-use crate::experiment::{
+use crate::{
     evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, write_manifest,
     EpisodeRecord, EvalRecord, ExperimentConfig, MetricMeans, MetricsLog, PlannerUsage, RunState,
 };
-use crate::io::{recover_dir, replace_dir, write_atomic};
-use crate::rng::derive_seed;
-use crate::{Agent, AugmentedEnv, Error, Result, SeededRng, Transition};
+use waymaker::io::{recover_dir, replace_dir, write_atomic};
+use waymaker::rng::derive_seed;
+use waymaker::{Agent, AugmentedEnv, Error, Result, SeededRng, Transition};
 
 /// Seed streams derived from the run seed (the agent's is shared with
 /// [`load_policy`](super::load_policy)).
@@ -460,7 +460,7 @@ impl Trainer {
     }
 
     /// Keeps the policy in `policies/<env steps>/`, a directory that
-    /// [`load_policy`](crate::experiment::load_policy) accepts as a run.
+    /// [`load_policy`](crate::load_policy) accepts as a run.
     fn snapshot_policy(&self) -> Result<()> {
         let config = self.run_dir.join("config.toml");
         let bytes = std::fs::read(&config).map_err(|e| Error::io(&config, e))?;

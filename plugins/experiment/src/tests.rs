@@ -1,7 +1,7 @@
 //! Trainer tests on the point robot with the random agent.
 
 use super::*;
-use crate::Error;
+use waymaker::Error;
 
 const CONFIG: &str = r#"
 name = "point"

@@ -4,13 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::{Error, Result};
+use waymaker::{Error, Result};
 
 /// The rows of a CSV file written by [`MetricsLog`](super::MetricsLog), with
 /// its header. Cells are not quoted (records hold numbers and booleans).
 ///
 /// ```
-/// use waymaker::experiment::CsvTable;
+/// use waymaker_experiment::CsvTable;
 /// let t = CsvTable::parse("eval.csv", "env_steps,success\n0,false\n5000,true\n").unwrap();
 /// assert_eq!(t.len(), 2);
 /// assert_eq!(t.numbers("env_steps").unwrap(), vec![0.0, 5000.0]);

@@ -6,7 +6,7 @@
 use serde::de::IgnoredAny;
 use serde::Deserialize;
 
-use crate::{
+use waymaker::{
     ActionMapping, AugmentedEnv, AugmentedEnvSettings, Error, PlannerConfig, Result, RouterConfig,
     TaskConfig, TimeParameterizerConfig,
 };
@@ -21,7 +21,7 @@ use crate::{
 /// agent plugin needs to be linked. Any other key is an error.
 ///
 /// ```
-/// use waymaker::experiment::EnvConfig;
+/// use waymaker_experiment::EnvConfig;
 /// let text = r#"
 ///     name = "walk"
 ///     [task]
@@ -76,7 +76,7 @@ impl EnvConfig {
     /// Parses the environment tables of an experiment config (TOML text);
     /// `origin` names the file in errors, which name the field as well.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
-        let config: Self = crate::config::from_toml_str(text, origin)?;
+        let config: Self = waymaker::config::from_toml_str(text, origin)?;
         config.validate().map_err(|e| e.in_file(origin))?;
         Ok(config)
     }

@@ -1,7 +1,16 @@
-//! The experiment loop: a TOML config describes task, planner, time
-//! parameterizer, router, action mapping, agent and schedule; a [`Trainer`]
-//! runs it, writing metrics, checkpoints and the resolved config into a run
-//! directory, and resumes exactly where a run stopped.
+//! The experiment runner of waymaker: a TOML config describes task, planner,
+//! time parameterizer, router, action mapping, agent and schedule; a
+//! [`Trainer`] runs it, writing metrics, checkpoints and the resolved config
+//! into a run directory, and resumes exactly where a run stopped. Also here:
+//! the environment part of a config alone ([`EnvConfig`], for code with no
+//! agent), evaluation in both modes, a run's policy loaded read-only
+//! ([`load_policy`]) or exported ([`export_policy`]), and the shipped
+//! presets ([`presets`]).
+//!
+//! The plugins a config names by `type` must be linked into the program
+//! (`use waymaker_rapier as _;` and so on): their registrations come with
+//! them.
+#![warn(missing_docs)]
 
 mod checkpoint_manifest;
 mod config;

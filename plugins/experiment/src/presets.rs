@@ -3,7 +3,7 @@
 //! binary) loads the same presets by name.
 //!
 //! ```
-//! use waymaker::experiment::presets;
+//! use waymaker_experiment::presets;
 //! assert!(presets::names().any(|n| n == presets::DEFAULT_PRESET));
 //! assert!(presets::preset_text("pusher-4obs-sac").unwrap().contains("[agent]"));
 //! ```
@@ -12,31 +12,31 @@
 pub const PRESETS: &[(&str, &str)] = &[
     (
         "pusher-4obs-mp-sac",
-        include_str!("../../configs/pusher-4obs-mp-sac.toml"),
+        include_str!("../../../configs/pusher-4obs-mp-sac.toml"),
     ),
     (
         "pusher-4obs-sac",
-        include_str!("../../configs/pusher-4obs-sac.toml"),
+        include_str!("../../../configs/pusher-4obs-sac.toml"),
     ),
     (
         "pusher-4obs-sac-large",
-        include_str!("../../configs/pusher-4obs-sac-large.toml"),
+        include_str!("../../../configs/pusher-4obs-sac-large.toml"),
     ),
     (
         "pusher-2obs-mp-sac",
-        include_str!("../../configs/pusher-2obs-mp-sac.toml"),
+        include_str!("../../../configs/pusher-2obs-mp-sac.toml"),
     ),
     (
         "pusher-2obs-sac",
-        include_str!("../../configs/pusher-2obs-sac.toml"),
+        include_str!("../../../configs/pusher-2obs-sac.toml"),
     ),
     (
         "reacher-4obs-mp-sac",
-        include_str!("../../configs/reacher-4obs-mp-sac.toml"),
+        include_str!("../../../configs/reacher-4obs-mp-sac.toml"),
     ),
     (
         "reacher-4obs-sac",
-        include_str!("../../configs/reacher-4obs-sac.toml"),
+        include_str!("../../../configs/reacher-4obs-sac.toml"),
     ),
 ];
 

@@ -4,7 +4,7 @@
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
-use crate::{
+use waymaker::{
     AugmentedEnv, AugmentedEnvSettings, Error, ExecutedSample, Result, RewardAggregation, Route,
     SeededRng, Transition,
 };
@@ -142,9 +142,9 @@ pub fn reuse_transitions(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{FixedStepParameterizer, PointRobotSim, StraightLinePlanner};
-    use crate::{ActionMapping, AlwaysPlan};
     use rand::SeedableRng;
+    use waymaker::testing::{FixedStepParameterizer, PointRobotSim, StraightLinePlanner};
+    use waymaker::{ActionMapping, AlwaysPlan};
 
     /// A point robot whose planner actions advance 0.1 per env step, with
     /// the semi-MDP's discount and reward aggregation.

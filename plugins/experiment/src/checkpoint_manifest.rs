@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::{Error, Result};
+use waymaker::{Error, Result};
 
 /// File name of the manifest inside a checkpoint directory.
 pub const MANIFEST_FILE: &str = "manifest.json";
@@ -68,10 +68,10 @@ fn ckpt_err(path: impl Into<PathBuf>, message: impl Into<String>) -> Error {
 /// ```
 /// let dir = tempfile::tempdir().unwrap();
 /// std::fs::write(dir.path().join("state.json"), b"{}").unwrap();
-/// waymaker::experiment::write_manifest(dir.path()).unwrap();
-/// waymaker::experiment::verify_manifest(dir.path()).unwrap();
+/// waymaker_experiment::write_manifest(dir.path()).unwrap();
+/// waymaker_experiment::verify_manifest(dir.path()).unwrap();
 /// std::fs::write(dir.path().join("state.json"), b"{ }").unwrap();
-/// let err = waymaker::experiment::verify_manifest(dir.path()).unwrap_err();
+/// let err = waymaker_experiment::verify_manifest(dir.path()).unwrap_err();
 /// assert!(err.to_string().contains("state.json"));
 /// ```
 pub fn write_manifest(dir: &Path) -> Result<()> {
@@ -90,7 +90,7 @@ pub fn write_manifest(dir: &Path) -> Result<()> {
     };
     let text = serde_json::to_vec_pretty(&manifest)
         .map_err(|e| Error::InvalidInput(format!("checkpoint manifest: {e}")))?;
-    crate::io::write_atomic(&dir.join(MANIFEST_FILE), &text)
+    waymaker::io::write_atomic(&dir.join(MANIFEST_FILE), &text)
 }
 
 /// Checks `dir` against its `manifest.json`: every listed file is present

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Counters, Error, Result};
+use waymaker::{Counters, Error, Result};
 
 /// The trainer's own state: counters, schedule positions and how many
 /// metric rows belong to it.
@@ -50,6 +50,6 @@ impl RunState {
     pub fn save(&self, dir: &Path) -> Result<()> {
         let bytes = serde_json::to_vec_pretty(self)
             .map_err(|e| Error::InvalidInput(format!("run state: {e}")))?;
-        crate::io::write_atomic(&dir.join("state.json"), &bytes)
+        waymaker::io::write_atomic(&dir.join("state.json"), &bytes)
     }
 }

@@ -4,9 +4,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::env_config::EnvTables;
-use crate::experiment::TrajectoryReuse;
-use crate::{
+use crate::env_config::EnvTables;
+use crate::TrajectoryReuse;
+use waymaker::{
     ActionMapping, Agent, AgentConfig, AgentContext, AugmentedEnv, AugmentedEnvSettings, Error,
     PlannerConfig, Result, RouterConfig, TaskConfig, TimeParameterizerConfig,
 };
@@ -101,7 +101,7 @@ impl ExperimentConfig {
 
     /// Parses a config from TOML text; `origin` names the file in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
-        let config: Self = crate::config::from_toml_str(text, origin)?;
+        let config: Self = waymaker::config::from_toml_str(text, origin)?;
         config.validate().map_err(|e| e.in_file(origin))?;
         Ok(config)
     }

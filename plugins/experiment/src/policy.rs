@@ -5,10 +5,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::experiment::{verify_manifest, ExperimentConfig, RunState, MANIFEST_FILE};
-use crate::io::{recover_dir, replace_dir};
-use crate::rng::derive_seed;
-use crate::{Agent, AugmentedEnv, Error, Result};
+use crate::{verify_manifest, ExperimentConfig, RunState, MANIFEST_FILE};
+use waymaker::io::{recover_dir, replace_dir};
+use waymaker::rng::derive_seed;
+use waymaker::{Agent, AugmentedEnv, Error, Result};
 
 /// Seed stream of the agent, derived from the run seed (shared with the
 /// trainer, so that a loaded agent is built exactly as the training one).
@@ -73,7 +73,7 @@ impl LoadedPolicy {
 /// Loads the policy of the run in `run_dir` from its last checkpoint, or,
 /// in a directory without one, from the policy [`export_policy`] wrote into
 /// its `policy/`, without writing, truncating or removing anything in
-/// `run_dir` (unlike [`Trainer::resume`](crate::experiment::Trainer::resume),
+/// `run_dir` (unlike [`Trainer::resume`](crate::Trainer::resume),
 /// which drops metric rows written after the checkpoint).
 ///
 /// The checkpoint's files are verified against its `manifest.json` before
@@ -198,7 +198,7 @@ pub(crate) fn write_policy_dir(
 ) -> Result<PathBuf> {
     std::fs::create_dir_all(dest).map_err(|e| Error::io(dest, e))?;
     if let Some(bytes) = config_toml {
-        crate::io::write_atomic(&dest.join("config.toml"), bytes)?;
+        waymaker::io::write_atomic(&dest.join("config.toml"), bytes)?;
     }
     let staged = dest.join(format!(".{POLICY_DIR}.staged"));
     if staged.exists() {
@@ -206,7 +206,7 @@ pub(crate) fn write_policy_dir(
     }
     agent.save_policy(&staged.join("agent"))?;
     state.save(&staged)?;
-    crate::experiment::write_manifest(&staged)?;
+    crate::write_manifest(&staged)?;
     let out = dest.join(POLICY_DIR);
     replace_dir(&staged, &out)?;
     Ok(out)
@@ -215,7 +215,7 @@ pub(crate) fn write_policy_dir(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::write_manifest;
+    use crate::write_manifest;
 
     const CONFIG: &str = r#"
 name = "point"
