@@ -102,17 +102,3 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     }
 }
 
-/// Forces every plugin crate to be linked, so that their typetag
-/// registrations exist.
-mod waymaker_plugins {
-    /// Names one item of each plugin crate so the linker keeps it.
-    pub fn link() {
-        std::hint::black_box((
-            std::any::type_name::<waymaker_robot::PlanningScene>(),
-            std::any::type_name::<waymaker_timing::TimedPath>(),
-            std::any::type_name::<waymaker_sac::SacConfig>(),
-            std::any::type_name::<waymaker_planners::RrtConnectConfig>(),
-            std::any::type_name::<waymaker_rapier::PusherConfig>(),
-        ));
-    }
-}

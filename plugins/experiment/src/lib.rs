@@ -7,9 +7,9 @@
 //! ([`load_policy`]) or exported ([`export_policy`]), and the shipped
 //! presets ([`presets`]).
 //!
-//! The plugins a config names by `type` must be linked into the program
-//! (`use waymaker_rapier as _;` and so on): their registrations come with
-//! them.
+//! The plugins a config names by `type` must be linked into the program,
+//! since their registrations come with them: `waymaker_plugins::link()`
+//! links every shipped one.
 #![warn(missing_docs)]
 
 mod checkpoint_manifest;
