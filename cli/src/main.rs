@@ -101,4 +101,3 @@ fn exit_code(e: &anyhow::Error) -> u8 {
         _ => 1,
     }
 }
-
