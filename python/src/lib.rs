@@ -19,17 +19,6 @@ use rayon::prelude::*;
 use waymaker::{AugmentedEnv, AugmentedStep, Error, PlannerStatus, Route, SeededRng};
 use waymaker_experiment::{presets, EnvConfig};
 
-/// Names one item of each plugin crate so that the linker keeps their
-/// typetag registrations (tasks, planners, time parameterizers).
-fn link_plugins() {
-    std::hint::black_box((
-        std::any::type_name::<waymaker_robot::PlanningScene>(),
-        std::any::type_name::<waymaker_timing::TimedPath>(),
-        std::any::type_name::<waymaker_planners::RrtConnectConfig>(),
-        std::any::type_name::<waymaker_rapier::PusherConfig>(),
-    ));
-}
-
 /// A waymaker error as the Python exception a user expects.
 fn py_err(e: Error) -> PyErr {
     match e {
@@ -69,7 +58,7 @@ fn config_text(config: &str) -> PyResult<(String, String)> {
 /// Builds the environment of `config`, with every executed step recorded
 /// so that the per-step rewards of a planner action can be reported.
 fn build_env(config: &str) -> PyResult<AugmentedEnv> {
-    link_plugins();
+    waymaker_plugins::link();
     let (text, origin) = config_text(config)?;
     let mut env_config = EnvConfig::from_toml_str(&text, &origin).map_err(py_err)?;
     env_config.env.record_samples = true;
