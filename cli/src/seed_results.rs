@@ -159,9 +159,14 @@ impl TaskRuns {
             .unwrap_or(&c.name)
     }
 
-    /// The largest number of seeds of any config.
-    pub fn max_seeds(&self) -> usize {
-        self.configs.iter().map(|c| c.runs.len()).max().unwrap_or(0)
+    /// "over 4 seeds" when every config has as many, else "over seeds"
+    /// (each legend entry says how many).
+    pub fn over_seeds(&self) -> String {
+        let mut counts = self.configs.iter().map(|c| c.runs.len());
+        match counts.next() {
+            Some(n) if counts.all(|m| m == n) => format!("over {}", seeds(n)),
+            _ => "over seeds".into(),
+        }
     }
 }
 
@@ -243,7 +248,7 @@ impl ConfigRuns {
     /// Mean ± std over seeds of one success curve.
     pub fn success_band(&self, kind: CurveKind) -> Band {
         let curves: Vec<_> = self.runs.iter().map(|r| kind.curve(&r.eval)).collect();
-        mean_std_band(&self.name, self.colour, &curves, (0.0, 1.0))
+        mean_std_band(&self.label(), self.colour, &curves, (0.0, 1.0))
     }
 
     /// Mean ± std over seeds of the share of training actions that went to
@@ -259,7 +264,21 @@ impl ConfigRuns {
         if curves.is_empty() || curves.iter().flatten().all(|p| p.1 == 0.0) {
             return None;
         }
-        Some(mean_std_band(&self.name, self.colour, &curves, (0.0, 1.0)))
+        Some(mean_std_band(&self.label(), self.colour, &curves, (0.0, 1.0)))
+    }
+
+    /// The legend entry: the config's name and its number of seeds.
+    fn label(&self) -> String {
+        format!("{} ({})", self.name, seeds(self.runs.len()))
+    }
+}
+
+/// "1 seed", "4 seeds".
+pub fn seeds(n: usize) -> String {
+    if n == 1 {
+        "1 seed".into()
+    } else {
+        format!("{n} seeds")
     }
 }
 

@@ -122,13 +122,10 @@ fn report(tasks: &[TaskRuns], out: &Path, stem: &str, block: f64) -> Result<()> 
                     .iter()
                     .map(|&kind| Panel {
                         title: format!(
-                            "{}: {}, mean ± std over {}",
+                            "{}: {}, mean ± std {}",
                             t.title,
                             kind.title(),
-                            match t.max_seeds() {
-                                1 => "1 seed".to_string(),
-                                n => format!("{n} seeds"),
-                            }
+                            t.over_seeds()
                         ),
                         x_desc: kind.x_desc(),
                         y_desc: "success rate",
