@@ -264,7 +264,12 @@ impl ConfigRuns {
         if curves.is_empty() || curves.iter().flatten().all(|p| p.1 == 0.0) {
             return None;
         }
-        Some(mean_std_band(&self.label(), self.colour, &curves, (0.0, 1.0)))
+        Some(mean_std_band(
+            &self.label(),
+            self.colour,
+            &curves,
+            (0.0, 1.0),
+        ))
     }
 
     /// The legend entry: the config's name and its number of seeds.
