@@ -66,6 +66,11 @@ pub struct AugmentedEnvSettings {
     pub planner_failure: PlannerFailureHandling,
     /// Reward added to a failed planner action (0 = none).
     pub failure_penalty: f64,
+    /// Reward added to a planner action whose target was not a valid state
+    /// and was replaced by a valid goal (`invalid_target`), so that asking
+    /// for a state inside an obstacle is not free (0 = none). It is added
+    /// to the action's reward, not to any executed step's.
+    pub adjusted_target_penalty: f64,
     /// Try the straight joint-space line before calling the planner.
     pub interpolate_first: bool,
     /// Budget of one planner call.
@@ -88,6 +93,7 @@ impl Default for AugmentedEnvSettings {
             invalid_target: InvalidTargetHandling::default(),
             planner_failure: PlannerFailureHandling::default(),
             failure_penalty: 0.0,
+            adjusted_target_penalty: 0.0,
             interpolate_first: true,
             planning_budget: PlanningBudget::default(),
             start_escape_distance: 0.3,
@@ -113,6 +119,14 @@ impl AugmentedEnvSettings {
         }
         if let PlannerFailureHandling::ClippedStep { max_step } = self.planner_failure {
             crate::error::require_positive("<config>", "env.planner_failure.max_step", max_step)?;
+        }
+        for (field, v) in [
+            ("failure_penalty", self.failure_penalty),
+            ("adjusted_target_penalty", self.adjusted_target_penalty),
+        ] {
+            if !v.is_finite() {
+                return err(field, "expected a finite reward");
+            }
         }
         Ok(())
     }
@@ -555,6 +569,10 @@ impl AugmentedEnv {
             .end_effector
             .clone()
             .or_else(|| self.sim.end_effector());
+        if query.target_adjusted {
+            reward += self.settings.adjusted_target_penalty;
+            undiscounted_reward += self.settings.adjusted_target_penalty;
+        }
         Ok(AugmentedStep {
             observation: self.sim.observation(),
             reward,

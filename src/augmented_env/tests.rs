@@ -519,3 +519,32 @@ fn without_escapes_a_pressed_start_fails_as_invalid_start() {
     assert_eq!(s.info.planner_status, Some(PlannerStatus::InvalidStart));
     assert_eq!(env.counters().failed_invalid_start, 1);
 }
+
+#[test]
+fn an_adjusted_target_costs_the_configured_penalty_and_nothing_else_changes() {
+    // g = (0, 0) is inside the wall; the projection moves it to a valid goal.
+    let run = |penalty: f64| {
+        let mut env = wall_env(AugmentedEnvSettings {
+            adjusted_target_penalty: penalty,
+            ..Default::default()
+        });
+        env.reset(1);
+        let adjusted = env.step(&[0.25, 0.0]).unwrap();
+        assert!(adjusted.info.target_adjusted && !adjusted.info.planner_failed);
+        let valid = env.step(&[-0.15, 0.0]).unwrap();
+        assert!(valid.info.planned && !valid.info.target_adjusted);
+        (adjusted, valid, q(&env))
+    };
+    let (a0, v0, q0) = run(0.0);
+    let (a1, v1, q1) = run(-2.0);
+    assert!((a1.reward - (a0.reward - 2.0)).abs() < 1e-12);
+    assert!((a1.undiscounted_reward - (a0.undiscounted_reward - 2.0)).abs() < 1e-12);
+    assert_eq!(a1.info.samples, a0.info.samples);
+    assert_eq!((v1.reward, q1), (v0.reward, q0));
+    let bad = AugmentedEnvSettings {
+        adjusted_target_penalty: f64::NAN,
+        ..Default::default()
+    };
+    let err = bad.validate().unwrap_err().to_string();
+    assert!(err.contains("env.adjusted_target_penalty"), "{err}");
+}
