@@ -57,6 +57,24 @@ fn ckpt_err(path: impl Into<PathBuf>, message: impl Into<String>) -> Error {
     }
 }
 
+/// Replaces the checkpoint-like directory `dir`: `fill` writes the files
+/// into a fresh `staged` directory, which gets its manifest and is then
+/// moved over `dir` ([`replace_dir`](waymaker::io::replace_dir)), so that a
+/// reader sees the old directory or the new one, never a partial one.
+pub(crate) fn replace_with_manifest(
+    staged: &Path,
+    dir: &Path,
+    fill: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
+    if staged.exists() {
+        std::fs::remove_dir_all(staged).map_err(|e| Error::io(staged, e))?;
+    }
+    std::fs::create_dir_all(staged).map_err(|e| Error::io(staged, e))?;
+    fill(staged)?;
+    write_manifest(staged)?;
+    waymaker::io::replace_dir(staged, dir)
+}
+
 /// Writes `dir/manifest.json` (atomically) listing every regular file under
 /// `dir` with its length and SHA-256 digest. Call it when the checkpoint is
 /// complete: files added or changed afterwards fail [`verify_manifest`].

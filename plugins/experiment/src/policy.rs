@@ -5,8 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::checkpoint_manifest::replace_with_manifest;
 use crate::{verify_manifest, ExperimentConfig, RunState, MANIFEST_FILE};
-use waymaker::io::{recover_dir, replace_dir};
+use waymaker::io::recover_dir;
 use waymaker::rng::derive_seed;
 use waymaker::{Agent, AugmentedEnv, Error, Result};
 
@@ -200,15 +201,15 @@ pub(crate) fn write_policy_dir(
     if let Some(bytes) = config_toml {
         waymaker::io::write_atomic(&dest.join("config.toml"), bytes)?;
     }
-    let staged = dest.join(format!(".{POLICY_DIR}.staged"));
-    if staged.exists() {
-        std::fs::remove_dir_all(&staged).map_err(|e| Error::io(&staged, e))?;
-    }
-    agent.save_policy(&staged.join("agent"))?;
-    state.save(&staged)?;
-    crate::write_manifest(&staged)?;
     let out = dest.join(POLICY_DIR);
-    replace_dir(&staged, &out)?;
+    replace_with_manifest(
+        &dest.join(format!(".{POLICY_DIR}.staged")),
+        &out,
+        |staged| {
+            agent.save_policy(&staged.join("agent"))?;
+            state.save(staged)
+        },
+    )?;
     Ok(out)
 }
 

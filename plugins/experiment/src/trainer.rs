@@ -8,12 +8,13 @@ use std::time::Instant;
 
 use rand::SeedableRng;
 
+use super::checkpoint_manifest::replace_with_manifest;
 use super::policy::{write_policy_dir, AGENT_STREAM};
 use crate::{
-    evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, write_manifest,
-    EpisodeRecord, EvalRecord, ExperimentConfig, MetricMeans, MetricsLog, PlannerUsage, RunState,
+    evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, EpisodeRecord, EvalRecord,
+    ExperimentConfig, MetricMeans, MetricsLog, PlannerUsage, RunState,
 };
-use waymaker::io::{recover_dir, replace_dir, write_atomic};
+use waymaker::io::{recover_dir, write_atomic};
 use waymaker::rng::derive_seed;
 use waymaker::{Agent, AugmentedEnv, Error, Result, SeededRng, Transition};
 
@@ -443,16 +444,17 @@ impl Trainer {
             self.state.next_policy_snapshot_at =
                 (steps / snapshot_interval + 1) * snapshot_interval;
         }
-        let staged = self.run_dir.join("checkpoint.staging");
-        if staged.exists() {
-            std::fs::remove_dir_all(&staged).map_err(|e| Error::io(&staged, e))?;
-        }
-        let agent_dir = staged.join("agent");
-        std::fs::create_dir_all(&agent_dir).map_err(|e| Error::io(&agent_dir, e))?;
-        self.agent.save(&agent_dir)?;
-        self.state.save(&staged)?;
-        write_manifest(&staged)?;
-        replace_dir(&staged, &self.run_dir.join("checkpoint"))?;
+        let (agent, state) = (&self.agent, &self.state);
+        replace_with_manifest(
+            &self.run_dir.join("checkpoint.staging"),
+            &self.run_dir.join("checkpoint"),
+            |staged| {
+                let agent_dir = staged.join("agent");
+                std::fs::create_dir_all(&agent_dir).map_err(|e| Error::io(&agent_dir, e))?;
+                agent.save(&agent_dir)?;
+                state.save(staged)
+            },
+        )?;
         if snapshot_due {
             self.snapshot_policy()?;
         }
