@@ -33,6 +33,7 @@
 pub mod bench;
 pub mod budget;
 pub mod counting;
+mod extend;
 pub mod graph;
 pub mod interpolate_first;
 pub mod motion;

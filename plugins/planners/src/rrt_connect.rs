@@ -10,6 +10,7 @@ use waymaker::{
 };
 
 use crate::budget::BudgetClock;
+use crate::extend::{steer, Grow, Steer};
 use crate::motion::{MotionChecking, SegmentChecker, StridePass};
 use crate::nn::{FlatStates, KdIndex};
 
@@ -163,17 +164,6 @@ impl Tree {
     }
 }
 
-/// Result of one extension step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Grow {
-    /// The segment was blocked.
-    Trapped,
-    /// A state one range away was added (index).
-    Advanced(u32),
-    /// The target itself is in the tree (index).
-    Reached(u32),
-}
-
 /// The RRT-Connect planner. It keeps its trees' memory between queries (no
 /// allocation in the inner loop once warm) but no knowledge of the scene.
 #[derive(Clone, Debug)]
@@ -183,7 +173,6 @@ pub struct RrtConnect {
     goal_tree: Tree,
     segment: SegmentChecker,
     sample: Vec<f64>,
-    near: Vec<f64>,
     new_state: Vec<f64>,
     target: Vec<f64>,
 }
@@ -216,7 +205,6 @@ impl RrtConnect {
             start_tree: Tree::default(),
             goal_tree: Tree::default(),
             sample: Vec::new(),
-            near: Vec::new(),
             new_state: Vec::new(),
             target: Vec::new(),
         })
@@ -252,47 +240,24 @@ impl RrtConnect {
         backoff: usize,
         validator: &dyn MotionValidator,
         segment: &mut SegmentChecker,
-        near: &mut Vec<f64>,
         new_state: &mut Vec<f64>,
     ) -> Grow {
         let Some((near_index, d2)) = tree.nearest(target) else {
             return Grow::Trapped;
         };
-        if d2 == 0.0 {
-            return Grow::Reached(near_index);
-        }
-        near.clear();
-        near.extend_from_slice(tree.states.get(near_index));
-        let d = d2.sqrt();
-        let mut step = range;
-        let mut reach = d <= step;
-        // An invalid end state is retried closer to the tree (halving the
-        // step) before the extension counts as trapped: near a valid node
-        // the space is more often free, and the nearest-neighbour query is
-        // reused.
-        for attempt in 0..=backoff {
-            if attempt > 0 {
-                step = 0.5 * step.min(d);
-                reach = false;
-            }
-            new_state.clear();
-            if reach {
-                new_state.extend_from_slice(target);
-            } else {
-                let t = step / d;
-                new_state.extend(near.iter().zip(target).map(|(a, b)| a + t * (b - a)));
-            }
-            if segment.state(validator, new_state) {
-                break;
-            }
-            if attempt == backoff {
-                return Grow::Trapped;
-            }
-        }
+        let near = tree.states.get(near_index);
+        let steered = steer(near, target, d2, range, backoff, new_state, |q, _| {
+            segment.state(validator, q)
+        });
+        let reach = match steered {
+            Steer::AtNearest => return Grow::Reached(near_index),
+            Steer::Blocked => return Grow::Trapped,
+            Steer::Valid { reached } => reached,
+        };
         let (from, to) = if is_start_tree {
-            (&near[..], &new_state[..])
+            (near, &new_state[..])
         } else {
-            (&new_state[..], &near[..])
+            (&new_state[..], near)
         };
         let valid = match coarse {
             Some(stride) => {
@@ -304,11 +269,7 @@ impl RrtConnect {
             return Grow::Trapped;
         }
         let i = tree.add(new_state, near_index, coarse.is_none());
-        if reach {
-            Grow::Reached(i)
-        } else {
-            Grow::Advanced(i)
-        }
+        Grow::at(i, reach)
     }
 }
 
@@ -412,7 +373,6 @@ impl Planner for RrtConnect {
                 self.config.backoff,
                 validator,
                 &mut self.segment,
-                &mut self.near,
                 &mut self.new_state,
             );
             let added = match grown {
@@ -434,7 +394,6 @@ impl Planner for RrtConnect {
                         0,
                         validator,
                         &mut self.segment,
-                        &mut self.near,
                         &mut self.new_state,
                     ) {
                         Grow::Advanced(_) => continue,

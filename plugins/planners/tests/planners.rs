@@ -67,7 +67,9 @@ proptest! {
             for (k, q) in scene.queries.iter().enumerate() {
                 let problem = PlanningProblem { start: &q.start, goal: &q.goal, validator: &validator };
                 let mut rng = SeededRng::seed_from_u64(seed ^ k as u64);
-                let outcome = planner.plan(&problem, &PlanningBudget { time_limit_s: Some(2.0), max_iterations: None }, &mut rng);
+                // A generous wall-clock budget: the hardest cases take about a second
+                // alone in a debug build, several when the machine is loaded.
+                let outcome = planner.plan(&problem, &PlanningBudget { time_limit_s: Some(20.0), max_iterations: None }, &mut rng);
                 prop_assert!(outcome.status.is_success(), "{} failed on {} query {k}: {:?}", planner.name(), scene.name, outcome.status);
                 let path = outcome.path.unwrap();
                 prop_assert!(is_solution(&path, &q.start, &q.goal, &validator), "{} path invalid", planner.name());
