@@ -13,10 +13,13 @@
 //! on every state.
 //!
 //! [`StateValidityChecker::all_valid`]: waymaker::StateValidityChecker::all_valid
+//! [`PlanarArmChecker::is_valid`]: waymaker::StateValidityChecker::is_valid
 
 use wide::f64x4;
 
-use super::{broadcast, Boxes, PlanarArmChecker, Step, LANES};
+use super::kinematics::{broadcast, Boxes};
+use super::ordering::Step;
+use super::{PlanarArmChecker, LANES};
 use crate::geometry::{capsules_touch_lanes, sin_cos_x4};
 
 /// All four lanes.
