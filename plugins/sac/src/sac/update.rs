@@ -1,0 +1,452 @@
+//! One gradient update of SAC, written as the algorithm box of Haarnoja et
+//! al. (2018) with the paper's semi-MDP target: sample a minibatch, form the
+//! target with `γ^H`, the critic, actor and temperature losses' gradients,
+//! one Adam step and the Polyak update of the target critics.
+//!
+//! The gradients are computed by hand-written backward passes over
+//! preallocated buffers ([`Workspace`]): fused, with no autograd graph, and
+//! checked against the autograd version in `reference.rs`.
+
+use rand::Rng;
+use tch::{Device, Kind, Tensor};
+
+use waymaker::{Error, Metrics, Result, Transition};
+
+use super::{host, Sac};
+use crate::networks::{self, Activations, Linear};
+use crate::squashed_gaussian::{self, Squashed};
+
+/// One minibatch on the device: the gathered rows and the policy noise for
+/// `s` (rows `0..B`) and `s'` (rows `B..2B`).
+pub(crate) struct Minibatch {
+    pub rows: Tensor,
+    pub noise: Tensor,
+}
+
+/// Preallocated buffers of one update for the configured batch size `B`,
+/// so that an update allocates no large tensor (on the CPU, freeing and
+/// re-faulting large activations cost more than the elementwise work).
+pub(super) struct Workspace {
+    /// The actor on `[s; s']` (`2B` rows).
+    actor: Activations,
+    /// Critic 0 and critic 1 on `[(s, a); (s, a~)]` (`2B` rows, one input).
+    critics: [Activations; 2],
+    /// Target critics 0 and 1 on `(s', a')` (`B` rows, one input).
+    targets: [Activations; 2],
+    /// Backward-pass buffers of the actor (`B` rows) and of a critic (`2B`
+    /// rows, used by one critic after the other).
+    actor_backward: Vec<Tensor>,
+    critic_backward: Vec<Tensor>,
+    /// `dJ_pi / d a~` summed over both critics, `[B, action_dim]`.
+    d_action: Tensor,
+}
+
+impl Workspace {
+    pub(super) fn new(
+        actor_dims: &[usize],
+        critic_dims: &[usize],
+        batch: usize,
+        device: Device,
+    ) -> Self {
+        let b = batch as i64;
+        let empty =
+            |rows: i64, cols: usize| Tensor::empty([rows, cols as i64], (Kind::Float, device));
+        let actor_input = empty(2 * b, actor_dims[0]);
+        let critic_input = empty(2 * b, critic_dims[0]);
+        let target_input = empty(b, critic_dims[0]);
+        Self {
+            actor: Activations::new(&actor_input, actor_dims),
+            critics: [0, 1].map(|_| Activations::new(&critic_input, critic_dims)),
+            targets: [0, 1].map(|_| Activations::new(&target_input, critic_dims)),
+            actor_backward: networks::backward_buffers(actor_dims, b, device),
+            critic_backward: networks::backward_buffers(critic_dims, 2 * b, device),
+            d_action: empty(b, *actor_dims.last().expect("actor output") / 2),
+        }
+    }
+}
+
+/// Scalars of one update, as tensors (read back only when asked for).
+pub(crate) struct UpdateStats {
+    values: Tensor,
+}
+
+const STAT_NAMES: [&str; 6] = [
+    "critic_loss",
+    "actor_loss",
+    "alpha_loss",
+    "alpha",
+    "entropy",
+    "q_mean",
+];
+
+/// Views of a minibatch's columns.
+struct Columns {
+    obs: Tensor,
+    obs_action: Tensor,
+    reward: Tensor,
+    discount: Tensor,
+    next_obs: Tensor,
+}
+
+/// The twin critics' outputs of one update.
+struct CriticOutputs {
+    /// `Q_i(s, a)`, `[B, 1]` each.
+    q_data: [Tensor; 2],
+    /// `Q_i(s, a~)`, `[B, 1]` each.
+    q_pi: [Tensor; 2],
+    /// `Q_i(s, a) − y`.
+    td: [Tensor; 2],
+}
+
+impl Sac {
+    /// Runs `n` gradient updates now, whatever the schedule (the replay
+    /// buffer must not be empty); returns the metrics of the last one.
+    pub fn train_steps(&mut self, n: usize) -> Result<Option<Metrics>> {
+        if self.buffer.is_empty() {
+            return Err(Error::InvalidInput(
+                "SAC: cannot train on an empty replay buffer".into(),
+            ));
+        }
+        let mut last = None;
+        for i in 0..n {
+            last = self.train_step(i + 1 == n);
+        }
+        match last {
+            None => Ok(None),
+            Some(stats) => {
+                let values = host(&stats.values);
+                let metrics: Metrics = STAT_NAMES
+                    .iter()
+                    .zip(values)
+                    .map(|(k, v)| (k.to_string(), f64::from(v)))
+                    .collect();
+                if metrics.values().any(|v| !v.is_finite()) {
+                    return Err(Error::Backend(format!("SAC update diverged: {metrics:?}")));
+                }
+                Ok(Some(metrics))
+            }
+        }
+    }
+
+    /// One SAC update; the losses' scalars when `with_stats`.
+    pub(crate) fn train_step(&mut self, with_stats: bool) -> Option<UpdateStats> {
+        // A minibatch (s, a, r, s', γ^H) from the replay buffer, and the
+        // policy noise for s and s'.
+        let batch = self.sample_minibatch();
+        // The gradients of the critic, actor and temperature losses.
+        let stats = self.compute_gradients(&batch, with_stats);
+        // One Adam step on all parameters, then the target critics' Polyak
+        // average.
+        self.apply_gradients();
+        stats
+    }
+
+    /// Draws a minibatch: `B` indices uniformly with replacement and the
+    /// policy noise, both from the agent's seeded generator, uploaded once.
+    pub(crate) fn sample_minibatch(&mut self) -> Minibatch {
+        let b = self.config.batch_size;
+        let len = self.buffer.len();
+        self.index_scratch.clear();
+        for _ in 0..b {
+            self.index_scratch
+                .push(self.rng.random_range(0..len) as i64);
+        }
+        squashed_gaussian::fill_noise(
+            &mut self.rng,
+            2 * b,
+            self.action_dim,
+            &mut self.noise_scratch,
+        );
+        let indices = Tensor::from_slice(&self.index_scratch).to_device(self.device);
+        let noise = Tensor::from_slice(&self.noise_scratch)
+            .view([2 * b as i64, self.action_dim as i64 + 1])
+            .to_device(self.device);
+        Minibatch {
+            rows: self.buffer.gather(&indices),
+            noise,
+        }
+    }
+
+    /// Computes the gradients of the three SAC losses at the current
+    /// parameters into the flat gradient buffer:
+    ///
+    /// * critics: `J_Q = 1/2 sum_i mean_b (Q_i(s, a) - y)^2`;
+    /// * actor: `J_pi = mean_b (alpha log pi(a~|s) - min_i Q_i(s, a~))`,
+    ///   `a~ = tanh(mu + sigma eps)` (reparameterized);
+    /// * temperature: `J_alpha = -mean_b log alpha (log pi(a~|s) + H_target)`.
+    ///
+    /// All three use the same parameters (as in MoPA-RL's and softlearning's
+    /// SAC) and [`Sac::apply_gradients`] applies them together.
+    pub(crate) fn compute_gradients(
+        &mut self,
+        batch: &Minibatch,
+        with_stats: bool,
+    ) -> Option<UpdateStats> {
+        let columns = self.columns(batch);
+        // a~ ~ pi(.|s) and a' ~ pi(.|s'), in one actor pass.
+        let (pi, next) = self.sample_actions(&columns, &batch.noise);
+        let alpha = self.log_alpha.exp();
+        // y = scale r + γ^H (min_i Q'_i(s', a') - alpha log pi(a'|s')).
+        let y = critic_target(
+            &self.target_critics,
+            &mut self.workspace.targets,
+            &columns.reward,
+            &columns.discount,
+            &columns.next_obs,
+            &next,
+            &alpha,
+            self.config.reward_scale,
+        );
+        // J_Q, and the part of dJ_pi / da~ that passes through the critics.
+        let critics = self.critic_gradients(&columns, &pi, &y);
+        // J_pi, through a~ = tanh(u) and the alpha log pi term.
+        self.actor_gradient(&pi, &alpha);
+        // J_alpha.
+        let mean_log_prob = pi.log_prob.mean(Kind::Float);
+        self.temperature_gradient(&mean_log_prob);
+        with_stats.then(|| self.update_stats(&critics, &pi, &alpha, &mean_log_prob))
+    }
+
+    /// The minibatch's columns.
+    fn columns(&self, batch: &Minibatch) -> Columns {
+        let (ds, da) = (self.obs_dim as i64, self.action_dim as i64);
+        let cols = self.buffer.columns();
+        let rows = &batch.rows;
+        Columns {
+            obs: rows.narrow(1, cols.observation, ds),
+            obs_action: rows.narrow(1, cols.observation, ds + da),
+            reward: rows.narrow(1, cols.reward, 1),
+            discount: rows.narrow(1, cols.discount, 1),
+            next_obs: rows.narrow(1, cols.next_observation, ds),
+        }
+    }
+
+    /// The actor on `s` and `s'` in one pass: `(a~, a')`, reparameterized
+    /// by the minibatch's noise.
+    fn sample_actions(&mut self, columns: &Columns, noise: &Tensor) -> (Squashed, Squashed) {
+        let b = self.config.batch_size as i64;
+        let da = self.action_dim as i64;
+        let ws = &mut self.workspace;
+        let _ = Tensor::cat_out(&ws.actor.inputs[0], &[&columns.obs, &columns.next_obs], 0);
+        ws.actor.forward(&self.actor);
+        let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
+        let policy = squashed_gaussian::sample(&ws.actor.out, noise, da, lo, hi);
+        (policy.head(b), policy.tail(b))
+    }
+
+    /// The twin critics on `(s, a)` and `(s, a~)` in one pass each, and
+    /// their backward passes: the gradient of `J_Q` into the critics'
+    /// weights and the critics' part of `dJ_pi / da~` into the workspace's
+    /// `d_action`.
+    fn critic_gradients(&mut self, columns: &Columns, pi: &Squashed, y: &Tensor) -> CriticOutputs {
+        let b = self.config.batch_size as i64;
+        let (ds, da) = (self.obs_dim as i64, self.action_dim as i64);
+        let ws = &mut self.workspace;
+        let input = &ws.critics[0].inputs[0];
+        input.narrow(0, 0, b).copy_(&columns.obs_action);
+        let _ = Tensor::cat_out(&input.narrow(0, b, b), &[&columns.obs, &pi.action], 1);
+        for (acts, layers) in ws.critics.iter_mut().zip(&self.critics) {
+            acts.forward(layers);
+        }
+        let q = [0, 1].map(|c| &ws.critics[c].out);
+        let q_data = q.map(|q| q.narrow(0, 0, b));
+        let q_pi = q.map(|q| q.narrow(0, b, b));
+
+        // dJ_Q/dQ_i(s, a) = (Q_i - y) / B on every (s, a) row; dJ_pi/dQ_i(s,
+        // a~) = -1/B on the (s, a~) rows where critic i is the smaller one
+        // (critic 0 on ties) and 0 on the others, so each critic's backward
+        // pass runs on the (s, a) rows (its weight gradients) and only its
+        // own (s, a~) rows (its part of dJ_pi/da~, through the action
+        // columns of its first layer).
+        let inv_b = 1.0 / b as f64;
+        let td = q_data.each_ref().map(|q| q - y);
+        let first_is_min = q_pi[0].le_tensor(&q_pi[1]).view([-1]);
+        let smaller = [&first_is_min, &first_is_min.logical_not()].map(|m| m.nonzero().view([-1]));
+        for c in 0..2 {
+            let rows = &smaller[c];
+            let n = rows.size()[0];
+            ws.critics[c].keep_rows(b, rows);
+            let d_q_pi = Tensor::full([n, 1], -inv_b, (Kind::Float, self.device));
+            let dq = Tensor::cat(&[&td[c] * inv_b, d_q_pi], 0);
+            let dz = networks::backward(
+                &self.critics[c],
+                &self.critic_grads[c],
+                &ws.critics[c],
+                &dq,
+                &ws.critic_backward,
+                b + n,
+                b,
+            );
+            let w_action = self.critics[c][0].w.narrow(0, ds, da).tr();
+            let d_action = dz.narrow(0, b, n).mm(&w_action);
+            let _ = ws.d_action.index_copy_(0, rows, &d_action);
+        }
+        CriticOutputs { q_data, q_pi, td }
+    }
+
+    /// The actor's backward pass from `dJ_pi / da~` (in the workspace) and
+    /// the `alpha log pi` term.
+    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor) {
+        let b = self.config.batch_size as i64;
+        let ws = &self.workspace;
+        let d_log_prob = alpha * (1.0 / b as f64);
+        let d_out = pi.backward(&ws.d_action, &d_log_prob);
+        let _ = networks::backward(
+            &self.actor,
+            &self.actor_grad,
+            &ws.actor,
+            &d_out,
+            &ws.actor_backward,
+            b,
+            b,
+        );
+    }
+
+    /// `dJ_alpha / d log alpha = -(mean log pi(a~|s) + H_target)` (0 with a
+    /// fixed temperature).
+    fn temperature_gradient(&mut self, mean_log_prob: &Tensor) {
+        if self.config.learn_alpha {
+            self.log_alpha_grad
+                .copy_(&(-(mean_log_prob + self.target_entropy)).view([1]));
+        } else {
+            let _ = self.log_alpha_grad.zero_();
+        }
+    }
+
+    /// The scalars of [`STAT_NAMES`], as one tensor.
+    fn update_stats(
+        &self,
+        critics: &CriticOutputs,
+        pi: &Squashed,
+        alpha: &Tensor,
+        mean_log_prob: &Tensor,
+    ) -> UpdateStats {
+        let (q_data, q_pi, td) = (&critics.q_data, &critics.q_pi, &critics.td);
+        let min_q_pi = q_pi[0].minimum(&q_pi[1]);
+        let critic_loss =
+            (td[0].square().mean(Kind::Float) + td[1].square().mean(Kind::Float)) * 0.5;
+        let actor_loss = (alpha * &pi.log_prob - &min_q_pi).mean(Kind::Float);
+        let alpha_loss =
+            -(&self.log_alpha * (mean_log_prob + self.target_entropy)).sum(Kind::Float);
+        let values = Tensor::stack(
+            &[
+                critic_loss.view([1]),
+                actor_loss.view([1]),
+                alpha_loss.view([1]),
+                alpha.view([1]),
+                (-mean_log_prob).view([1]),
+                ((q_data[0].mean(Kind::Float) + q_data[1].mean(Kind::Float)) * 0.5).view([1]),
+            ],
+            0,
+        );
+        UpdateStats { values }
+    }
+
+    /// One Adam step on all parameters, then the Polyak update of the target
+    /// critics.
+    pub(crate) fn apply_gradients(&mut self) {
+        self.adam.step(&mut self.params, &self.grads);
+        let _ = self.target.lerp_(
+            &self.params.narrow(0, 0, self.critic_numel as i64),
+            self.config.tau,
+        );
+        self.counters.gradient_steps += 1;
+    }
+
+    /// Layer widths of one critic.
+    fn critic_dims(&self) -> Vec<usize> {
+        networks::critic_dims(self.obs_dim, self.action_dim, &self.config.critic_hidden)
+    }
+
+    /// The flat gradient of the last [`Sac::compute_gradients`] (tests).
+    pub(crate) fn gradients(&self) -> Vec<f32> {
+        host(&self.grads)
+    }
+
+    /// Critic targets for host transitions with the given next-state policy
+    /// noise (`transitions.len() * action_dim` values), computed by the code
+    /// path of the update. For tests and diagnostics.
+    pub fn critic_targets(
+        &self,
+        transitions: &[Transition],
+        next_noise: &[f64],
+    ) -> Result<Vec<f64>> {
+        let n = transitions.len();
+        Error::check_dim(
+            "SAC critic_targets noise",
+            n * self.action_dim,
+            next_noise.len(),
+        )?;
+        let mut next_obs = Vec::with_capacity(n * self.obs_dim);
+        let mut reward = Vec::with_capacity(n);
+        let mut discount = Vec::with_capacity(n);
+        let mut noise = Vec::with_capacity(n * (self.action_dim + 1));
+        for (t, eps) in transitions.iter().zip(next_noise.chunks(self.action_dim)) {
+            Error::check_dim(
+                "SAC transition next_observation",
+                self.obs_dim,
+                t.next_observation.len(),
+            )?;
+            next_obs.extend(t.next_observation.iter().map(|&x| x as f32));
+            reward.push(t.reward as f32);
+            let d = if t.terminated {
+                0.0
+            } else {
+                self.config.discount().powi(t.duration as i32)
+            };
+            discount.push(d as f32);
+            let eps: Vec<f32> = eps.iter().map(|&e| e as f32).collect();
+            noise.extend_from_slice(&eps);
+            noise.push(squashed_gaussian::noise_constant(&eps));
+        }
+        let (n, ds, da) = (n as i64, self.obs_dim as i64, self.action_dim as i64);
+        let dev = self.device;
+        let next_obs = Tensor::from_slice(&next_obs).view([n, ds]).to_device(dev);
+        let noise = Tensor::from_slice(&noise).view([n, da + 1]).to_device(dev);
+        let out = networks::forward(&self.actor, &next_obs);
+        let next = squashed_gaussian::sample(
+            &out,
+            &noise,
+            da,
+            self.config.log_std_min,
+            self.config.log_std_max,
+        );
+        let target_input = Tensor::empty([n, ds + da], (Kind::Float, dev));
+        let mut targets = [0, 1].map(|_| Activations::new(&target_input, &self.critic_dims()));
+        let y = critic_target(
+            &self.target_critics,
+            &mut targets,
+            &Tensor::from_slice(&reward).view([n, 1]).to_device(dev),
+            &Tensor::from_slice(&discount).view([n, 1]).to_device(dev),
+            &next_obs,
+            &next,
+            &self.log_alpha.exp(),
+            self.config.reward_scale,
+        );
+        Ok(host(&y).into_iter().map(f64::from).collect())
+    }
+}
+
+/// The critic target `y = scale r + (1 - terminated) gamma^H (min_i
+/// Q'_i(s', a') - alpha log pi(a'|s'))`, `[n, 1]`, with `discount = (1 -
+/// terminated) gamma^H` precomputed per transition; `targets` are the target
+/// critics' buffers for the `n` rows (one shared input).
+#[allow(clippy::too_many_arguments)]
+fn critic_target(
+    target_critics: &[Vec<Linear>; 2],
+    targets: &mut [Activations; 2],
+    reward: &Tensor,
+    discount: &Tensor,
+    next_obs: &Tensor,
+    next: &Squashed,
+    alpha: &Tensor,
+    reward_scale: f64,
+) -> Tensor {
+    let _ = Tensor::cat_out(&targets[0].inputs[0], &[next_obs, &next.action], 1);
+    for (acts, layers) in targets.iter_mut().zip(target_critics) {
+        acts.forward(layers);
+    }
+    let q_next = targets[0].out.minimum(&targets[1].out);
+    let soft_value = q_next - alpha * &next.log_prob;
+    reward * reward_scale + discount * soft_value
+}
