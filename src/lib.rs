@@ -40,6 +40,7 @@ pub mod agent;
 pub mod augmented_env;
 pub mod config;
 pub mod counters;
+pub mod episode_renderer;
 pub mod error;
 pub mod io;
 pub mod path;
@@ -48,6 +49,7 @@ pub mod rng;
 pub mod router;
 pub mod simulator;
 pub mod space;
+#[cfg(feature = "testing")]
 pub mod testing;
 pub mod timing;
 pub mod validity;
@@ -59,6 +61,7 @@ pub use augmented_env::{
     ExecutedSample, InvalidTargetHandling, PlannerFailureHandling, RewardAggregation,
 };
 pub use counters::Counters;
+pub use episode_renderer::EpisodeRenderer;
 pub use error::{Error, Result};
 pub use path::JointPath;
 pub use planner::{

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{JointLimits, MotionLimits, Result, StateValidityChecker};
+use crate::{EpisodeRenderer, JointLimits, MotionLimits, Result, StateValidityChecker};
 
 /// Extra facts about one simulator step.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -88,9 +88,10 @@ pub trait Simulator: Send {
     fn task_metrics(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
-    /// The concrete simulator, for tools that know it (renderers); `None`
-    /// when the simulator does not offer itself.
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
+    /// A renderer for episodes of this task, set up for its current scene
+    /// (`waymaker render` feeds it every executed state); `None`, the
+    /// default, when the task cannot draw itself.
+    fn episode_renderer(&self) -> Option<Box<dyn EpisodeRenderer>> {
         None
     }
 }

@@ -1,6 +1,11 @@
 //! Small, fast parts for tests, examples and tutorials: a point robot among
 //! boxes, a scripted planner and a fixed-step parameterizer. They exercise
 //! every path of [`AugmentedEnv`](crate::AugmentedEnv) in microseconds.
+//!
+//! Behind the `testing` feature (`waymaker = { features = ["testing"] }` in
+//! a crate's `[dev-dependencies]`), so that production binaries do not
+//! register their config names (`point-robot`, `straight_line`,
+//! `fixed_step`).
 
 use std::sync::{Arc, Mutex};
 

@@ -3,9 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use waymaker::EpisodeRenderer;
 use waymaker_experiment::{load_policy, EvalMode, LoadedPolicy};
-use waymaker_rapier::render::{EpisodeFrame, EpisodeRecorder};
-use waymaker_rapier::PlanarTask;
 
 /// Render one episode of a run's policy as a filmstrip, with the planner's
 /// target configurations drawn as ghost arms. The run directory is only
@@ -74,9 +73,9 @@ pub fn run(args: Args) -> Result<()> {
     let mut policy = load_policy(&args.run_dir)?;
     let tries = args.successful.unwrap_or(1);
     for seed in args.seed..args.seed + tries {
-        let (recorder, success) = record_episode(&mut policy, seed, args.mode.into())?;
+        let (renderer, success) = record_episode(&mut policy, seed, args.mode.into())?;
         if success || args.successful.is_none() {
-            let out = write_pictures(&recorder, args.frames, &out_dir)?;
+            let out = write_pictures(renderer.as_ref(), args.frames, &out_dir)?;
             eprintln!(
                 "episode seed {seed} ({}): wrote {} (and .svg, episode.png/.svg)",
                 if success { "success" } else { "no success" },
@@ -105,8 +104,8 @@ pub fn render_run(
     out_dir: &Path,
 ) -> Result<PathBuf> {
     let mut policy = load_policy(run_dir)?;
-    let (recorder, _) = record_episode(&mut policy, seed, mode)?;
-    write_pictures(&recorder, frames, out_dir)
+    let (renderer, _) = record_episode(&mut policy, seed, mode)?;
+    write_pictures(renderer.as_ref(), frames, out_dir)
 }
 
 /// Plays one episode (reset with `seed`) and records every executed state,
@@ -116,61 +115,55 @@ fn record_episode(
     policy: &mut LoadedPolicy,
     seed: u64,
     mode: EvalMode,
-) -> Result<(EpisodeRecorder, bool)> {
+) -> Result<(Box<dyn EpisodeRenderer>, bool)> {
     let mut env = policy.build_env()?;
-    let Some(spec) = env
-        .simulator()
-        .as_any()
-        .and_then(|s| s.downcast_ref::<PlanarTask>())
-        .map(|t| t.spec().clone())
-    else {
+    let Some(mut renderer) = env.simulator().episode_renderer() else {
         return super::usage(format!(
-            "task '{}' has no renderer (the rapier tasks do)",
+            "task '{}' cannot draw itself (its simulator offers no episode renderer; the rapier tasks do)",
             env.simulator().name()
         ));
     };
-    let dof = env.simulator().dof();
-    let mut recorder = EpisodeRecorder::new(&spec);
     let mut obs = env.reset(seed);
-    let frame = |q: &[f64], o: &[f64], by_planner: bool| {
-        EpisodeFrame::from_observation(dof, q, o).map(|f| EpisodeFrame { by_planner, ..f })
-    };
-    recorder.record_frame(frame(&env.simulator().joint_positions(), &obs, false)?);
+    renderer.add_frame(&env.simulator().joint_positions(), &obs, false)?;
     let agent = policy.agent_mut();
     loop {
         let step = env.step(&agent.act(&obs, mode.explore())?)?;
         if step.info.planned && !step.info.planner_failed {
             if let Some(target) = &step.info.target {
-                recorder.add_target(target.clone());
+                renderer.add_planner_target(target);
             }
         }
         let by_planner = step.info.planned;
         if step.info.samples.is_empty() {
-            recorder.record_frame(frame(
+            renderer.add_frame(
                 &env.simulator().joint_positions(),
                 &step.observation,
                 by_planner,
-            )?);
+            )?;
         } else {
             for s in &step.info.samples {
-                recorder.record_frame(frame(&s.joint_positions, &s.observation, by_planner)?);
+                renderer.add_frame(&s.joint_positions, &s.observation, by_planner)?;
             }
         }
         obs = step.observation;
         if step.terminated || step.truncated {
-            return Ok((recorder, step.info.success));
+            return Ok((renderer, step.info.success));
         }
     }
 }
 
 /// Writes the filmstrip and the whole-episode picture; returns the
 /// filmstrip PNG path.
-fn write_pictures(recorder: &EpisodeRecorder, frames: usize, out_dir: &Path) -> Result<PathBuf> {
+fn write_pictures(
+    renderer: &dyn EpisodeRenderer,
+    frames: usize,
+    out_dir: &Path,
+) -> Result<PathBuf> {
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let png = out_dir.join("filmstrip.png");
-    recorder.render_filmstrip(&png, frames)?;
-    recorder.render_filmstrip(&out_dir.join("filmstrip.svg"), frames)?;
-    recorder.render(&out_dir.join("episode.png"))?;
-    recorder.render(&out_dir.join("episode.svg"))?;
+    renderer.draw_filmstrip(&png, frames)?;
+    renderer.draw_filmstrip(&out_dir.join("filmstrip.svg"), frames)?;
+    renderer.draw_episode(&out_dir.join("episode.png"))?;
+    renderer.draw_episode(&out_dir.join("episode.svg"))?;
     Ok(png)
 }

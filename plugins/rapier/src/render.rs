@@ -28,7 +28,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
-use waymaker::{Error, Result, Simulator};
+use waymaker::{EpisodeRenderer, Error, Result, Simulator};
 
 use crate::geometry::{ArmGeometry, Obstacle, Region};
 use crate::task::{Objective, PlanarTask, TaskSpec};
@@ -83,6 +83,7 @@ impl EpisodeFrame {
 /// Collects frames and planner targets of an episode and renders them.
 #[derive(Clone, Debug)]
 pub struct EpisodeRecorder {
+    dof: usize,
     arm: ArmGeometry,
     obstacles: Vec<Obstacle>,
     target_region: Region,
@@ -100,6 +101,37 @@ pub struct EpisodeRecorder {
     pub panel_size: (u32, u32),
 }
 
+/// The renderer `waymaker render` uses for the rapier tasks: frames are
+/// read from the task's observation layout ([`EpisodeFrame::from_observation`]),
+/// pictures are SVG or PNG by the file extension.
+impl EpisodeRenderer for EpisodeRecorder {
+    fn add_frame(
+        &mut self,
+        joint_positions: &[f64],
+        observation: &[f64],
+        by_planner: bool,
+    ) -> Result<()> {
+        let frame = EpisodeFrame::from_observation(self.dof, joint_positions, observation)?;
+        self.record_frame(EpisodeFrame {
+            by_planner,
+            ..frame
+        });
+        Ok(())
+    }
+
+    fn add_planner_target(&mut self, joint_positions: &[f64]) {
+        self.add_target(joint_positions.to_vec());
+    }
+
+    fn draw_episode(&self, path: &Path) -> Result<()> {
+        self.render(path)
+    }
+
+    fn draw_filmstrip(&self, path: &Path, panels: usize) -> Result<()> {
+        self.render_filmstrip(path, panels)
+    }
+}
+
 const VIEW: f64 = 0.46;
 
 impl EpisodeRecorder {
@@ -110,6 +142,7 @@ impl EpisodeRecorder {
             Objective::Reach => None,
         };
         Self {
+            dof: spec.arm.dof(),
             arm: spec.arm.clone(),
             obstacles: spec.obstacles.clone(),
             target_region: spec.target_region,

@@ -437,8 +437,8 @@ impl Simulator for PlanarTask {
         &self.spec.name
     }
 
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
-        Some(self)
+    fn episode_renderer(&self) -> Option<Box<dyn waymaker::EpisodeRenderer>> {
+        Some(Box::new(crate::render::EpisodeRecorder::new(&self.spec)))
     }
 
     fn observation_dim(&self) -> usize {
