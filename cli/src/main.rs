@@ -2,11 +2,9 @@
 //! runs experiments, planners and benchmarks.
 
 mod commands;
-mod coverage;
 mod plots;
 mod presets;
 mod progress;
-mod seed_results;
 
 use std::process::ExitCode;
 

@@ -7,7 +7,8 @@ use anyhow::{Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::coverage::CellCounts;
+use waymaker_experiment::seed_results::{human_steps, Band};
+use waymaker_experiment::CellCounts;
 
 /// The palette, one colour per config.
 const COLOURS: [RGBColor; 8] = [
@@ -24,16 +25,6 @@ const COLOURS: [RGBColor; 8] = [
 /// The colour of series `i`.
 pub fn colour(i: usize) -> RGBColor {
     COLOURS[i % COLOURS.len()]
-}
-
-/// One curve with an optional band: `(x, mean, low, high)` points.
-pub struct Band {
-    /// Legend label.
-    pub label: String,
-    /// Points `(x, y, y_low, y_high)`.
-    pub points: Vec<(f64, f64, f64, f64)>,
-    /// Index of its colour in the palette ([`colour`]).
-    pub colour: usize,
 }
 
 /// A figure that can be drawn on any plotters backend.
@@ -373,17 +364,6 @@ impl Figure for Exploration<'_> {
                 .map_err(plot_err)?;
         }
         Ok(())
-    }
-}
-
-/// `1234567` as `1.23M`.
-pub fn human_steps(x: f64) -> String {
-    if x >= 1e6 {
-        format!("{:.2}M", x / 1e6)
-    } else if x >= 1e3 {
-        format!("{:.0}k", x / 1e3)
-    } else {
-        format!("{x:.0}")
     }
 }
 

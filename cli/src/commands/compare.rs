@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 
 use crate::plots::{save_both, BandGrid, Panel};
 use crate::presets::load;
-use crate::seed_results::{assign_colours, summary_table, CurveKind, TaskRuns};
+use waymaker_experiment::seed_results::{assign_colours, summary_table, CurveKind, TaskRuns};
 
 /// Train every config with every seed (separate processes, at most one per
 /// core at a time), then plot success rate (stochastic and deterministic
@@ -91,7 +91,7 @@ pub fn run(args: Args) -> Result<()> {
             .from
             .iter()
             .map(|d| TaskRuns::read_dir(d))
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<waymaker::Result<Vec<_>>>()?;
         if !args.configs.is_empty() {
             for t in &mut tasks {
                 t.configs.retain(|c| args.configs.contains(&c.name));

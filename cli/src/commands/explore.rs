@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::coverage::{CellCounts, CELLS_FILE};
 use crate::plots::{save_both, Exploration};
+use waymaker_experiment::{CellCounts, EndEffectorTrace, CELLS_FILE, TRACE_FILE};
 
 /// Plot where the end effector of each run went in its first N env steps,
 /// runs side by side, and print how much of the plane each covered: one
@@ -89,14 +89,17 @@ pub fn run(args: Args) -> Result<()> {
 /// The cell counts of a run's first `steps` env steps, from its trace or,
 /// without one, from its stored counts (which must cover exactly `steps`).
 fn run_cells(dir: &std::path::Path, steps: u64) -> Result<CellCounts> {
-    let trace = dir.join("end_effector.csv");
+    let trace = dir.join(TRACE_FILE);
     if trace.exists() {
-        return CellCounts::from_trace(&trace, steps);
+        return Ok(CellCounts::from_trace(
+            &EndEffectorTrace::read(&trace)?,
+            steps,
+        )?);
     }
     let cells = dir.join(CELLS_FILE);
     if !cells.exists() {
         anyhow::bail!(
-            "{}: neither end_effector.csv nor {CELLS_FILE} (a run directory written by `waymaker train` is expected)",
+            "{}: neither {TRACE_FILE} nor {CELLS_FILE} (a run directory written by `waymaker train` is expected)",
             dir.display()
         );
     }

@@ -9,7 +9,8 @@ use waymaker_experiment::{
     EpisodeRecord, EvalMode, EvalRecord, MetricMeans, MetricsLog, PlannerUsage,
 };
 
-use crate::plots::{human_steps, save_both, Band, RunInspection};
+use crate::plots::{save_both, RunInspection};
+use waymaker_experiment::seed_results::{human_steps, Band};
 
 /// Summarize a run: env steps, policy interactions, success, planner share,
 /// planner outcomes by status, the distribution of planner-action durations

@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use waymaker_experiment::{EvalMode, EvalRecord, EvalSummary, MetricsLog, Trainer};
 
-use crate::plots::{save_both, Band, LearningCurve};
+use crate::plots::{save_both, LearningCurve};
 use crate::presets::load;
 use crate::progress::BarObserver;
 use waymaker_experiment::presets::DEFAULT_PRESET;
+use waymaker_experiment::seed_results::Band;
 
 /// Train an agent and write metrics, checkpoints, the resolved config and a
 /// learning-curve plot under `runs/<name>/<seed>/` (or `--out`).

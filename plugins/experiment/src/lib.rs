@@ -15,18 +15,21 @@
 mod checkpoint_manifest;
 mod config;
 mod csv_table;
+mod end_effector_trace;
 mod env_config;
 mod evaluation;
 mod metrics;
 mod policy;
 pub mod presets;
 mod run_state;
+pub mod seed_results;
 mod trainer;
 mod trajectory_reuse;
 
 pub use checkpoint_manifest::{verify_manifest, write_manifest, MANIFEST_FILE};
 pub use config::{ExperimentConfig, Schedule};
 pub use csv_table::CsvTable;
+pub use end_effector_trace::{CellCounts, EndEffectorTrace, CELLS_FILE, STORED_CELL_M, TRACE_FILE};
 pub use env_config::EnvConfig;
 pub use evaluation::{evaluate, evaluate_both, wilson_interval, EvalMode, EvalRecord, EvalSummary};
 pub use metrics::{

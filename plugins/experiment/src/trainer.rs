@@ -2,13 +2,13 @@
 //! checkpoints and exact resume.
 
 use std::collections::VecDeque;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rand::SeedableRng;
 
 use super::checkpoint_manifest::replace_with_manifest;
+use super::end_effector_trace::{truncate_trace, TraceWriter, TRACE_FILE};
 use super::policy::{write_policy_dir, AGENT_STREAM};
 use crate::{
     evaluate_both, reuse_transitions, task_metrics_of, verify_manifest, EpisodeRecord, EvalRecord,
@@ -104,7 +104,7 @@ impl Trainer {
             "episodes.jsonl",
             "eval.csv",
             "eval.jsonl",
-            "end_effector.csv",
+            TRACE_FILE,
         ] {
             let p = run_dir.join(stale);
             if p.exists() {
@@ -153,7 +153,7 @@ impl Trainer {
         let eval_log = MetricsLog::new(run_dir, "eval");
         episodes_log.truncate(state.episode_rows)?;
         eval_log.truncate(state.eval_rows)?;
-        truncate_trace(&run_dir.join("end_effector.csv"), state.trace_rows)?;
+        truncate_trace(&run_dir.join(TRACE_FILE), state.trace_rows)?;
         remove_snapshots_after(
             &run_dir.join(POLICY_SNAPSHOTS_DIR),
             state.counters.env_steps,
@@ -226,10 +226,10 @@ impl Trainer {
         let wall_at_start = self.state.wall_time_s;
         let total = self.config.schedule.total_env_steps;
         let mut trace = TraceWriter::open(
-            &self.run_dir.join("end_effector.csv"),
+            &self.run_dir.join(TRACE_FILE),
             self.config.schedule.trace_env_steps,
             self.state.trace_rows,
-        )?;
+        );
         while self.env.counters().env_steps < total {
             if self.state.next_eval_at <= self.env.counters().env_steps {
                 self.evaluate_now(observer)?;
@@ -494,69 +494,6 @@ impl EpisodeTimes {
         self.update_s += clock.elapsed().as_secs_f64();
         Ok(())
     }
-}
-
-/// Appends `env_step,x,y` rows for the first `limit` env steps.
-struct TraceWriter {
-    path: PathBuf,
-    out: Option<std::io::BufWriter<std::fs::File>>,
-    limit: u64,
-    rows: u64,
-}
-
-impl TraceWriter {
-    fn open(path: &Path, limit: u64, rows: u64) -> Result<Self> {
-        Ok(Self {
-            path: path.to_path_buf(),
-            out: None,
-            limit,
-            rows,
-        })
-    }
-
-    fn record(&mut self, env_step: u64, ee: Option<&[f64]>) -> Result<()> {
-        let Some(ee) = ee else { return Ok(()) };
-        if env_step > self.limit || ee.len() < 2 {
-            return Ok(());
-        }
-        if self.out.is_none() {
-            let new = !self.path.exists();
-            let f = std::fs::OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(&self.path)
-                .map_err(|e| Error::io(&self.path, e))?;
-            let mut w = std::io::BufWriter::new(f);
-            if new {
-                writeln!(w, "env_step,x,y").map_err(|e| Error::io(&self.path, e))?;
-            }
-            self.out = Some(w);
-        }
-        let w = self.out.as_mut().expect("opened above");
-        writeln!(w, "{env_step},{},{}", ee[0], ee[1]).map_err(|e| Error::io(&self.path, e))?;
-        self.rows += 1;
-        Ok(())
-    }
-
-    fn flush(&mut self) -> Result<()> {
-        if let Some(w) = self.out.as_mut() {
-            w.flush().map_err(|e| Error::io(&self.path, e))?;
-        }
-        Ok(())
-    }
-}
-
-fn truncate_trace(path: &Path, rows: u64) -> Result<()> {
-    if !path.exists() {
-        return Ok(());
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let keep = if rows == 0 { 0 } else { rows as usize + 1 };
-    let kept: String = text.split_inclusive('\n').take(keep).collect();
-    if kept.len() != text.len() {
-        write_atomic(path, kept.as_bytes())?;
-    }
-    Ok(())
 }
 
 /// Removes the policy snapshots in `dir` taken after `env_steps` (by a
