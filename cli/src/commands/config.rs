@@ -26,10 +26,11 @@ pub enum Command {
 pub fn run(cmd: Command) -> Result<()> {
     match cmd {
         Command::List => {
+            let width = PRESETS.iter().map(|(n, _)| n.len()).max().unwrap_or(0) + 2;
             for (name, _) in PRESETS {
                 let config = load(name)?;
                 println!(
-                    "{name:<22} task={:<14} router={:<16} agent={}",
+                    "{name:<width$} task={:<14} router={:<16} agent={}",
                     config.task.typetag_name(),
                     config.router.typetag_name(),
                     config.agent.typetag_name()
