@@ -205,7 +205,6 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
 pub fn straight_line_if_valid(problem: &PlanningProblem<'_>) -> Option<JointPath> {
     problem
         .validator
-        .check_motion(problem.start, problem.goal)
-        .is_valid()
+        .is_motion_valid(problem.start, problem.goal)
         .then(|| JointPath::new(vec![problem.start.to_vec(), problem.goal.to_vec()]))
 }

@@ -1,6 +1,7 @@
 //! State validity checking and motion validation, as separate, swappable
 //! parts (OMPL's `StateValidityChecker` and `MotionValidator`).
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 use crate::space::{distance, interpolate_into};
@@ -94,11 +95,24 @@ pub trait MotionValidator: Send + Sync {
     /// Checks the segment `from -> to`, both ends included, stopping at the
     /// first invalid state.
     fn check_motion(&self, from: &[f64], to: &[f64]) -> MotionCheck;
+    /// Whether the segment `from -> to` is valid, when the last valid
+    /// fraction is not needed: the same answer as
+    /// [`check_motion`](MotionValidator::check_motion), which it calls by
+    /// default; a validator may check its samples in any order (OMPL's
+    /// `DiscreteMotionValidator` bisects, so that a blocked segment is
+    /// found after fewer checks on average).
+    fn is_motion_valid(&self, from: &[f64], to: &[f64]) -> bool {
+        self.check_motion(from, to).is_valid()
+    }
 }
 
 /// Checks a segment by sampling it at spacing at most `resolution`
 /// (Euclidean, both ends included) and stopping at the first invalid state.
-/// Samples are visited in order, so `last_valid` is exact at the resolution.
+/// [`check_motion`](MotionValidator::check_motion) visits the samples in
+/// order, so `last_valid` is exact at the resolution;
+/// [`is_motion_valid`](MotionValidator::is_motion_valid) checks the same
+/// samples in bisection order (the end, then the midpoints of ever finer
+/// halves), as OMPL's validator of this name does.
 ///
 /// ```
 /// use std::sync::Arc;
@@ -164,5 +178,89 @@ impl MotionValidator for DiscreteMotionValidator {
             }
         }
         MotionCheck::Valid
+    }
+
+    fn is_motion_valid(&self, from: &[f64], to: &[f64]) -> bool {
+        if !self.checker.is_valid(from) {
+            return false;
+        }
+        let n = (distance(from, to) / self.resolution).ceil() as usize;
+        if n == 0 {
+            return true;
+        }
+        if !self.checker.is_valid(to) {
+            return false;
+        }
+        // Sample k of n sits at t = k / n, as in `check_motion`; each of
+        // 1..n-1 is the midpoint of exactly one half.
+        let mut q = vec![0.0; from.len()];
+        let mut halves = VecDeque::from([(0, n)]);
+        while let Some((lo, hi)) = halves.pop_front() {
+            if hi - lo < 2 {
+                continue;
+            }
+            let mid = lo + (hi - lo) / 2;
+            interpolate_into(from, to, mid as f64 / n as f64, &mut q);
+            if !self.checker.is_valid(&q) {
+                return false;
+            }
+            halves.push_back((lo, mid));
+            halves.push_back((mid, hi));
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::testing::{Aabb, BoxWorld};
+
+    /// Counts the states it checks.
+    struct Counting {
+        inner: BoxWorld,
+        checks: AtomicUsize,
+    }
+
+    impl StateValidityChecker for Counting {
+        fn dof(&self) -> usize {
+            self.inner.dof()
+        }
+        fn joint_limits(&self) -> &JointLimits {
+            self.inner.joint_limits()
+        }
+        fn is_valid(&self, q: &[f64]) -> bool {
+            self.checks.fetch_add(1, Ordering::Relaxed);
+            self.inner.is_valid(q)
+        }
+    }
+
+    proptest! {
+        /// Bisection checks the same samples as the in-order check: the
+        /// same answer, and on a valid segment every sample once.
+        #[test]
+        fn bisection_gives_the_in_order_answer(
+            from in prop::array::uniform2(-0.95f64..0.95),
+            to in prop::array::uniform2(-0.95f64..0.95),
+            wall in prop::array::uniform2(-0.6f64..0.6),
+        ) {
+            let world = BoxWorld::new(vec![Aabb {
+                min: [wall[0] - 0.1, wall[1] - 0.3],
+                max: [wall[0] + 0.1, wall[1] + 0.3],
+            }]);
+            let checker = Arc::new(Counting { inner: world, checks: AtomicUsize::new(0) });
+            let mv = DiscreteMotionValidator::new(checker.clone(), 0.01);
+            let in_order = mv.check_motion(&from, &to).is_valid();
+            let in_order_checks = checker.checks.swap(0, Ordering::Relaxed);
+            prop_assert_eq!(mv.is_motion_valid(&from, &to), in_order);
+            let bisection_checks = checker.checks.load(Ordering::Relaxed);
+            if in_order {
+                prop_assert_eq!(bisection_checks, in_order_checks);
+            }
+        }
     }
 }

@@ -67,7 +67,7 @@ pub(crate) fn escape_start(
         max_distance,
         ESCAPE_RINGS,
         ESCAPE_SAMPLES_PER_RING,
-        |c| tolerant.check_motion(q, c).is_valid(),
+        |c| tolerant.is_motion_valid(q, c),
         rng,
     )
     .0

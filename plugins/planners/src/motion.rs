@@ -81,7 +81,7 @@ impl SegmentChecker {
     /// (it is not checked again in bisection mode).
     pub fn motion(&mut self, validator: &dyn MotionValidator, from: &[f64], to: &[f64]) -> bool {
         match self.mode {
-            MotionChecking::Validator => validator.check_motion(from, to).is_valid(),
+            MotionChecking::Validator => validator.is_motion_valid(from, to),
             MotionChecking::Bisection => {
                 let checker = validator.state_checker();
                 checker.is_valid(to) && self.interior(checker, validator.resolution(), from, to)
@@ -98,7 +98,7 @@ impl SegmentChecker {
         to: &[f64],
     ) -> bool {
         match self.mode {
-            MotionChecking::Validator => validator.check_motion(from, to).is_valid(),
+            MotionChecking::Validator => validator.is_motion_valid(from, to),
             MotionChecking::Bisection => {
                 self.interior(validator.state_checker(), validator.resolution(), from, to)
             }

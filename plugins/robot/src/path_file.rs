@@ -111,7 +111,7 @@ fn verify_entry(
         return PathVerdict::Invalid("state 0 is invalid".into());
     }
     for (k, w) in states.windows(2).enumerate() {
-        if !validator.check_motion(&w[0], &w[1]).is_valid() {
+        if !validator.is_motion_valid(&w[0], &w[1]) {
             return PathVerdict::Invalid(format!("motion {k} -> {} is invalid", k + 1));
         }
     }
