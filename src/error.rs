@@ -161,6 +161,28 @@ pub fn require_positive(file: &str, field: impl Into<String>, value: f64) -> Res
     }
 }
 
+/// `Ok` when the config field `field` of `file` holds a finite value >= 0;
+/// otherwise an [`Error::Config`] naming the file and the field, as
+/// [`require_positive`] does.
+///
+/// ```
+/// use waymaker::error::require_non_negative;
+/// assert!(require_non_negative("<prm>", "coarse_factor", 0.0).is_ok());
+/// let err = require_non_negative("<prm>", "coarse_factor", f64::NAN).unwrap_err();
+/// assert_eq!(err.to_string(), "<prm>: coarse_factor: is NaN; expected a finite value >= 0");
+/// ```
+pub fn require_non_negative(file: &str, field: impl Into<String>, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(
+            file,
+            field,
+            format!("is {value}; expected a finite value >= 0"),
+        ))
+    }
+}
+
 /// `Ok` when `value` (what `what` names, e.g. "control period dt") is
 /// finite and > 0; otherwise an [`Error::InvalidInput`] saying what it is
 /// and what was expected. For arguments that are not config fields.

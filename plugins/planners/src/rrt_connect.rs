@@ -4,8 +4,9 @@
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use waymaker::error::{require_non_negative, require_positive};
 use waymaker::{
-    Error, JointPath, MotionValidator, Planner, PlannerConfig, PlannerOutcome, PlannerStats,
+    JointPath, MotionValidator, Planner, PlannerConfig, PlannerOutcome, PlannerStats,
     PlannerStatus, PlanningBudget, PlanningProblem, Result, SeededRng,
 };
 
@@ -181,24 +182,10 @@ impl RrtConnect {
     /// A planner with the given parameters.
     pub fn new(config: RrtConnectConfig) -> Result<Self> {
         if let Some(r) = config.range {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(Error::config(
-                    "<rrt_connect>",
-                    "range",
-                    format!("must be a positive finite distance, got {r}"),
-                ));
-            }
+            require_positive("<rrt_connect>", "range", r)?;
         }
-        let cf = config.coarse_factor;
-        if !(cf.is_finite() && cf >= 0.0) {
-            return Err(Error::config(
-                "<rrt_connect>",
-                "coarse_factor",
-                format!(
-                    "must be a finite factor >= 0 (1 or less: check every edge fully), got {cf}"
-                ),
-            ));
-        }
+        // 1 or less: every edge is checked at the full resolution at once.
+        require_non_negative("<rrt_connect>", "coarse_factor", config.coarse_factor)?;
         Ok(Self {
             segment: SegmentChecker::new(config.motion_checking),
             config,

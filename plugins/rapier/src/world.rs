@@ -119,13 +119,7 @@ impl PhysicsSettings {
             ),
         ];
         for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::config(
-                    file,
-                    format!("physics.{name}"),
-                    format!("is {v}; expected a finite value >= 0"),
-                ));
-            }
+            waymaker::error::require_non_negative(file, format!("physics.{name}"), v)?;
         }
         if self.substeps == 0 || self.substeps > 1000 {
             return Err(Error::config(

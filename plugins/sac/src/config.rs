@@ -186,9 +186,11 @@ impl SacConfig {
         if !(self.tau > 0.0 && self.tau <= 1.0) {
             return bad("tau", "expected 0 < tau <= 1");
         }
-        if !(self.updates_per_step >= 0.0 && self.updates_per_step.is_finite()) {
-            return bad("updates_per_step", "expected a finite value >= 0");
-        }
+        waymaker::error::require_non_negative(
+            "<config>",
+            "agent.updates_per_step",
+            self.updates_per_step,
+        )?;
         if let Some(h) = self.target_entropy {
             if !h.is_finite() {
                 return bad("target_entropy", "expected a finite value");

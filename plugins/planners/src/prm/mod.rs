@@ -35,6 +35,7 @@ mod roadmap;
 pub use config::{LazyPrmConfig, PrmConfig};
 pub use roadmap::GrowthReport;
 
+use waymaker::error::{require_non_negative, require_positive};
 use waymaker::{
     Error, JointPath, MotionValidator, Planner, PlannerOutcome, PlannerStats, PlannerStatus,
     PlanningBudget, PlanningProblem, Result, SeededRng,
@@ -98,22 +99,13 @@ impl Prm {
     /// A regular PRM (every roadmap edge checked when added).
     pub fn new(config: PrmConfig) -> Result<Self> {
         Self::check_positive("<prm>", "k_neighbors", config.k_neighbors)?;
-        let cf = config.expansion_coarse_factor;
-        if !(cf.is_finite() && cf >= 0.0) {
-            return Err(Error::config(
-                "<prm>",
-                "expansion_coarse_factor",
-                format!("must be a finite factor >= 0, got {cf}"),
-            ));
-        }
+        require_non_negative(
+            "<prm>",
+            "expansion_coarse_factor",
+            config.expansion_coarse_factor,
+        )?;
         if let Some(r) = config.expansion_range {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(Error::config(
-                    "<prm>",
-                    "expansion_range",
-                    format!("must be a positive finite distance, got {r}"),
-                ));
-            }
+            require_positive("<prm>", "expansion_range", r)?;
         }
         let mut prm = Self::with(
             "prm",
@@ -133,14 +125,7 @@ impl Prm {
     /// A lazy PRM (edges checked only along candidate paths; results kept).
     pub fn lazy(config: LazyPrmConfig) -> Result<Self> {
         Self::check_positive("<lazy_prm>", "k_neighbors", config.k_neighbors)?;
-        let cf = config.coarse_factor;
-        if !(cf.is_finite() && cf >= 0.0) {
-            return Err(Error::config(
-                "<lazy_prm>",
-                "coarse_factor",
-                format!("must be a finite factor >= 0, got {cf}"),
-            ));
-        }
+        require_non_negative("<lazy_prm>", "coarse_factor", config.coarse_factor)?;
         let mut prm = Self::with(
             "lazy_prm",
             true,
