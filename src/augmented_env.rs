@@ -10,7 +10,8 @@ use crate::rng::derive_seed;
 use crate::space::linf_norm;
 use crate::{
     ActionMapping, ActionRouter, Counters, DiscreteMotionValidator, Error, NormThreshold, Planner,
-    PlannerStatus, Result, Route, SeededRng, Simulator, StateValidityChecker, TimeParameterizer,
+    PlannerStatus, Result, Route, SeededRng, Simulator, StateValidityChecker, StepOutcome,
+    TimeParameterizer,
 };
 
 mod planner_action;
@@ -287,14 +288,19 @@ impl AugmentedEnv {
         }
     }
 
+    /// The end effector after a step: the one the step reported, else the
+    /// simulator's.
+    fn end_effector_after(&self, out: &StepOutcome) -> Option<Vec<f64>> {
+        out.info
+            .end_effector
+            .clone()
+            .or_else(|| self.sim.end_effector())
+    }
+
     fn direct_step(&mut self, target: &[f64], route: Route) -> Result<AugmentedStep> {
         let out = self.sim.step(target)?;
         self.counters.env_steps += 1;
-        let ee = out
-            .info
-            .end_effector
-            .clone()
-            .or_else(|| self.sim.end_effector());
+        let ee = self.end_effector_after(&out);
         Ok(AugmentedStep {
             observation: self.sim.observation(),
             reward: out.reward,

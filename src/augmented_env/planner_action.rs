@@ -131,11 +131,7 @@ impl AugmentedEnv {
         self.counters.env_steps += executed as u64;
         self.counters.planner_env_steps += executed as u64;
         self.counters.planner_durations.record(executed);
-        let ee = last
-            .info
-            .end_effector
-            .clone()
-            .or_else(|| self.sim.end_effector());
+        let ee = self.end_effector_after(&last);
         if query.target_adjusted {
             reward += self.settings.adjusted_target_penalty;
             undiscounted_reward += self.settings.adjusted_target_penalty;
@@ -189,11 +185,7 @@ impl AugmentedEnv {
                     joint_positions: self.joint_positions(),
                     observation: self.sim.observation(),
                     reward: last.reward,
-                    end_effector: last
-                        .info
-                        .end_effector
-                        .clone()
-                        .or_else(|| self.sim.end_effector()),
+                    end_effector: self.end_effector_after(&last),
                 });
             }
             if last.terminated || last.truncated {

@@ -6,7 +6,7 @@
 //! is too large to commit.
 
 use std::collections::BTreeMap;
-use std::io::Write;
+use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
 use waymaker::io::write_atomic;
@@ -95,8 +95,15 @@ impl TraceWriter {
     }
 
     fn open_file(&mut self, dim: usize) -> Result<()> {
-        let existing = match std::fs::read_to_string(&self.path) {
-            Ok(text) => text.lines().next().map(|h| h.split(',').count() - 1),
+        // The header alone decides the dimension of an existing trace.
+        let existing = match std::fs::File::open(&self.path) {
+            Ok(f) => {
+                let mut header = String::new();
+                std::io::BufReader::new(f)
+                    .read_line(&mut header)
+                    .map_err(|e| Error::io(&self.path, e))?;
+                header.lines().next().map(|h| h.split(',').count() - 1)
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
             Err(e) => return Err(Error::io(&self.path, e)),
         };
