@@ -24,7 +24,7 @@ pub struct Args {
     /// Action dimension.
     #[arg(long, default_value_t = 4)]
     pub action_dim: usize,
-    /// libtorch intra-op threads.
+    /// Threads of an update (with 2 or more, its halves run side by side).
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
     /// Timed repeats (best and median are reported).

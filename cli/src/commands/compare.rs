@@ -172,6 +172,12 @@ fn report(tasks: &[TaskRuns], out: &Path, stem: &str, block: f64) -> Result<()> 
 
 fn run_all(queue: Vec<(String, u64, PathBuf)>, jobs: usize, total: Option<u64>) -> Result<()> {
     let exe = std::env::current_exe().context("locating the waymaker binary")?;
+    // Runs that share the machine share its cores: each gets its part as
+    // OMP_NUM_THREADS (what an agent's automatic thread count reads), unless
+    // the user set it.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads_per_run = (jobs > 1 && std::env::var_os("OMP_NUM_THREADS").is_none())
+        .then(|| (cores / jobs).max(1).to_string());
     let mut running: Vec<(Child, PathBuf)> = Vec::new();
     let mut failures = Vec::new();
     let mut pending = queue.into_iter();
@@ -196,6 +202,9 @@ fn run_all(queue: Vec<(String, u64, PathBuf)>, jobs: usize, total: Option<u64>) 
             }
             if let Some(n) = total {
                 cmd.args(["--total-env-steps", &n.to_string()]);
+            }
+            if let Some(threads) = &threads_per_run {
+                cmd.env("OMP_NUM_THREADS", threads);
             }
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
             let log = std::fs::File::create(dir.join("train.log"))?;

@@ -58,14 +58,17 @@ impl FlatAdam {
     /// bias-corrected moments `m_hat = m / (1 - beta1^t)`, `v_hat = v / (1 -
     /// beta2^t)`.
     pub fn step(&mut self, params: &mut Tensor, grads: &Tensor) {
-        self.step += 1;
-        let on_host = [&*params, grads, &self.m, &self.v]
-            .iter()
-            .all(|t| t.device() == Device::Cpu && t.kind() == Kind::Float && t.is_contiguous());
-        if on_host {
-            self.step_host(params, grads);
-        } else {
-            self.step_tensors(params, grads);
+        match self.host_step(params, grads) {
+            Some(step) => {
+                for group in 0..self.groups.len() {
+                    // SAFETY: one group at a time, on this thread.
+                    unsafe { step.apply(group) };
+                }
+            }
+            None => {
+                self.step += 1;
+                self.step_tensors(params, grads);
+            }
         }
     }
 
@@ -74,42 +77,36 @@ impl FlatAdam {
         (1.0 - self.beta1.powi(t), 1.0 - self.beta2.powi(t))
     }
 
-    /// The step as one fused loop over host memory.
-    fn step_host(&mut self, params: &Tensor, grads: &Tensor) {
-        let (bias1, bias2) = self.bias_corrections();
+    /// Starts one Adam step on host memory and returns it, to be applied
+    /// group by group ([`HostStep::apply`], possibly on two threads); `None`
+    /// (and no step counted) unless the parameters, gradients and moments
+    /// are contiguous float32 CPU buffers.
+    pub fn host_step(&mut self, params: &Tensor, grads: &Tensor) -> Option<HostStep> {
         let n = params.numel();
+        let on_host = [params, grads, &self.m, &self.v]
+            .iter()
+            .all(|t| t.device() == Device::Cpu && t.kind() == Kind::Float && t.is_contiguous());
+        if !on_host {
+            return None;
+        }
         assert!(
             [grads, &self.m, &self.v].iter().all(|t| t.numel() == n),
             "Adam state and gradients must match the parameters"
         );
-        // SAFETY: the four tensors are distinct contiguous float32 CPU
-        // buffers of `n` elements (checked above and by the caller), owned
-        // by the agent; no libtorch op runs on them while these slices live.
-        let (p, g, m, v) = unsafe {
-            (
-                host_slice(params, n),
-                &*host_slice(grads, n),
-                host_slice(&self.m, n),
-                host_slice(&self.v, n),
-            )
-        };
-        let (w1, w2) = ((1.0 - self.beta1) as f32, (1.0 - self.beta2) as f32);
-        let inv_sqrt_bias2 = (1.0 / bias2.sqrt()) as f32;
-        let eps = self.eps as f32;
-        for group in &self.groups {
-            let range = group.start as usize..(group.start + group.len) as usize;
-            let step_size = (group.lr / bias1) as f32;
-            let lanes = p[range.clone()]
-                .iter_mut()
-                .zip(&g[range.clone()])
-                .zip(&mut m[range.clone()])
-                .zip(&mut v[range]);
-            for (((p, &g), m), v) in lanes {
-                *m += w1 * (g - *m);
-                *v += w2 * (g * g - *v);
-                *p -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + eps);
-            }
-        }
+        self.step += 1;
+        let (bias1, bias2) = self.bias_corrections();
+        Some(HostStep {
+            params: params.data_ptr() as *mut f32,
+            grads: grads.data_ptr() as *const f32,
+            m: self.m.data_ptr() as *mut f32,
+            v: self.v.data_ptr() as *mut f32,
+            groups: self.groups.clone(),
+            bias1,
+            w1: (1.0 - self.beta1) as f32,
+            w2: (1.0 - self.beta2) as f32,
+            inv_sqrt_bias2: (1.0 / bias2.sqrt()) as f32,
+            eps: self.eps as f32,
+        })
     }
 
     /// The step as vectorized libtorch ops (any device).
@@ -134,14 +131,53 @@ impl FlatAdam {
     }
 }
 
-/// The `n` elements of a contiguous float32 CPU tensor.
-///
-/// # Safety
-/// `t` must be a contiguous float32 CPU tensor of `n` elements, and nothing
-/// else may read or write its memory while the slice lives.
-#[allow(clippy::mut_from_ref)]
-unsafe fn host_slice(t: &Tensor, n: usize) -> &mut [f32] {
-    std::slice::from_raw_parts_mut(t.data_ptr() as *mut f32, n)
+/// One Adam step on host memory, begun by [`FlatAdam::host_step`]: raw
+/// pointers into the agent's parameter, gradient and moment buffers, and
+/// the step's coefficients.
+pub(crate) struct HostStep {
+    params: *mut f32,
+    grads: *const f32,
+    m: *mut f32,
+    v: *mut f32,
+    groups: Vec<Group>,
+    bias1: f64,
+    w1: f32,
+    w2: f32,
+    inv_sqrt_bias2: f32,
+    eps: f32,
+}
+
+// SAFETY: the pointers are into buffers the agent owns for the whole
+// update; `apply` touches only one group's range, and callers apply each
+// group once, from one thread.
+unsafe impl Send for HostStep {}
+unsafe impl Sync for HostStep {}
+
+impl HostStep {
+    /// Applies the step to group `group`: `m += (1 - beta1) (g - m)`, `v +=
+    /// (1 - beta2) (g^2 - v)`, `p -= lr / (1 - beta1^t) m / (sqrt(v) /
+    /// sqrt(1 - beta2^t) + eps)`, one fused loop.
+    ///
+    /// # Safety
+    /// No other thread may apply the same group at the same time, and no
+    /// libtorch op may run on the four buffers meanwhile.
+    pub unsafe fn apply(&self, group: usize) {
+        let g = self.groups[group];
+        let (start, len) = (g.start as usize, g.len as usize);
+        let (p, grad, m, v) = (
+            std::slice::from_raw_parts_mut(self.params.add(start), len),
+            std::slice::from_raw_parts(self.grads.add(start), len),
+            std::slice::from_raw_parts_mut(self.m.add(start), len),
+            std::slice::from_raw_parts_mut(self.v.add(start), len),
+        );
+        let step_size = (g.lr / self.bias1) as f32;
+        let (w1, w2, inv_sqrt_bias2, eps) = (self.w1, self.w2, self.inv_sqrt_bias2, self.eps);
+        for (((p, &g), m), v) in p.iter_mut().zip(grad).zip(m).zip(v) {
+            *m += w1 * (g - *m);
+            *v += w2 * (g * g - *v);
+            *p -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + eps);
+        }
+    }
 }
 
 #[cfg(test)]

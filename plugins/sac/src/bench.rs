@@ -39,7 +39,7 @@ pub struct BenchOptions {
     pub hidden: Vec<Vec<usize>>,
     /// Device.
     pub device: DeviceChoice,
-    /// libtorch intra-op threads (`None`: the agent's default).
+    /// Threads of an update (`None`: the agent's default, see `SacConfig::num_threads`).
     pub threads: Option<usize>,
     /// Seconds per timed repeat.
     pub seconds_per_repeat: f64,
@@ -84,7 +84,7 @@ pub struct BenchResult {
     pub sb3_flops_per_update: f64,
     /// The device, e.g. `"cpu"` or `"cuda:0"`.
     pub device: String,
-    /// libtorch intra-op threads.
+    /// Threads of an update (two side by side when 2 or more).
     pub threads: usize,
     /// Timed repeats.
     pub repeats: usize,
@@ -213,7 +213,7 @@ pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
                 .to_lowercase()
                 .replace("cuda(", "cuda:")
                 .replace(')', ""),
-            threads: tch::get_num_threads() as usize,
+            threads: sac.config().threads(),
             repeats: ours.len(),
             reference_updates_per_s: reference,
             speedup_vs_reference: reference.map(|r| best / r),

@@ -104,12 +104,13 @@ pub struct SacConfig {
     pub reward_scale: f64,
     /// `cpu` (default), `cuda` or `auto`.
     pub device: DeviceChoice,
-    /// libtorch intra-op threads (libtorch's setting is per process). `None`
-    /// picks 1 on machines with at most 2 cores (the simulator and planner
-    /// need the other core, and libtorch's OpenMP threads spin-wait: on a
-    /// busy 2-core machine 2 threads measured 6 updates/s against 71 with 1
-    /// at 256x256), otherwise the cores up to 4 (small MLPs gain nothing
-    /// from more).
+    /// Threads of a gradient update on the CPU. With 2 or more, the
+    /// update's independent halves run side by side on two threads (each
+    /// with half of the libtorch intra-op threads), which gives the same
+    /// result bit for bit as 1 thread when each half has one. `None` takes
+    /// `OMP_NUM_THREADS` when it is set (libtorch's own convention; `waymaker
+    /// compare` sets it for runs that share the machine), otherwise the
+    /// cores up to 4 (small MLPs gain nothing from more).
     pub num_threads: Option<usize>,
 }
 
@@ -211,6 +212,19 @@ impl SacConfig {
                 "expected a value >= 1 (or leave it out for automatic)",
             );
         }
+        if self.num_threads.is_none() {
+            if let Ok(v) = std::env::var("OMP_NUM_THREADS") {
+                if !v.trim().parse::<usize>().is_ok_and(|n| n >= 1) {
+                    return bad(
+                        "num_threads",
+                        &format!(
+                            "left out, so the environment variable OMP_NUM_THREADS decides, \
+                             but it is {v:?}: expected an integer >= 1 (or set num_threads)"
+                        ),
+                    );
+                }
+            }
+        }
         Ok(())
     }
 
@@ -225,17 +239,19 @@ impl SacConfig {
         self.target_entropy.unwrap_or(-(action_dim as f64))
     }
 
-    /// The intra-op thread count this config asks for.
+    /// The thread count this config asks for (see `num_threads`).
     pub fn threads(&self) -> usize {
         self.num_threads.unwrap_or_else(|| {
-            let cores = std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1);
-            if cores <= 2 {
-                1
-            } else {
-                cores.min(4)
-            }
+            let from_env = std::env::var("OMP_NUM_THREADS")
+                .ok()
+                .and_then(|v| v.trim().parse::<usize>().ok())
+                .filter(|&n| n >= 1);
+            from_env.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+                    .min(4)
+            })
         })
     }
 }

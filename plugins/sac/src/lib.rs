@@ -31,6 +31,10 @@
 //! weight gradient is computed for the actor loss, the actor-loss gradient
 //! goes back only through the smaller critic of each row, activations live
 //! in preallocated buffers, and one fused Adam step covers every parameter.
+//! On the CPU with `num_threads >= 2` the update's independent halves (the
+//! actor on `s` and on `s'`, critic 0 and critic 1, a layer's weight and
+//! input gradients, the critics' and the actor's Adam steps) run side by
+//! side on a second thread, with the same result bit for bit.
 //!
 //! ```no_run
 //! use waymaker::{Agent, AgentConfig, AgentContext};
@@ -46,6 +50,7 @@ mod adam;
 pub mod bench;
 pub mod checkpoint;
 mod config;
+mod helper_thread;
 mod networks;
 pub mod reference;
 pub mod replay_buffer;

@@ -26,6 +26,16 @@ pub(crate) struct Linear {
     pub b: Tensor,
 }
 
+impl Linear {
+    /// Another handle to the same weights and biases.
+    pub fn shallow_clone(&self) -> Self {
+        Self {
+            w: self.w.shallow_clone(),
+            b: self.b.shallow_clone(),
+        }
+    }
+}
+
 /// The layers of copy `c` (critic 0 or 1) of stacked layers from
 /// [`layer_views`], as single-network views: `w` `[in, out]`, `b` `[out]`.
 pub(crate) fn select(layers: &[Linear], c: i64) -> Vec<Linear> {
@@ -130,6 +140,18 @@ impl Activations {
         Self { inputs, out }
     }
 
+    /// The same buffers, rows `start..start + rows` only.
+    pub fn rows(&self, start: i64, rows: i64) -> Self {
+        Self {
+            inputs: self
+                .inputs
+                .iter()
+                .map(|t| t.narrow(0, start, rows))
+                .collect(),
+            out: self.out.narrow(0, start, rows),
+        }
+    }
+
     /// MLP forward pass of `layers` on `inputs[0]`, ReLU between layers.
     pub fn forward(&mut self, layers: &[Linear]) {
         let last = layers.len() - 1;
@@ -196,24 +218,43 @@ pub(crate) fn backward(
 ) -> Tensor {
     let mut dz = d_out.shallow_clone();
     for k in (0..layers.len()).rev() {
-        let x = &acts.inputs[k];
-        let dz_weight_rows = dz.narrow(0, 0, weight_rows);
-        let _ = x
-            .narrow(0, 0, weight_rows)
-            .tr()
-            .mm_out(&grads[k].w, &dz_weight_rows);
-        let _ = dz_weight_rows.sum_intlist_out(&grads[k].b, [0i64].as_slice(), false, Kind::Float);
+        weight_gradient(&grads[k], &acts.inputs[k], &dz, weight_rows);
         if k > 0 {
-            // through layer k, then through the ReLU of layer k - 1 (in place)
-            let next = buffers[k - 1].narrow(0, 0, rows);
-            let _ = dz.mm_out(&next, &layers[k].w.tr());
-            let _ = x
-                .narrow(0, 0, rows)
-                .threshold_backward_grad_input(&next, &next, 0.0);
-            dz = next;
+            dz = input_gradient(&layers[k], &acts.inputs[k], &dz, &buffers[k - 1], rows);
         }
     }
     dz
+}
+
+/// The weight and bias gradients of one layer, from its input `x` and the
+/// gradient `dz` with respect to its output, over the first `weight_rows`
+/// rows, written into `grad`.
+pub(crate) fn weight_gradient(grad: &Linear, x: &Tensor, dz: &Tensor, weight_rows: i64) {
+    let dz_weight_rows = dz.narrow(0, 0, weight_rows);
+    let _ = x
+        .narrow(0, 0, weight_rows)
+        .tr()
+        .mm_out(&grad.w, &dz_weight_rows);
+    let _ = dz_weight_rows.sum_intlist_out(&grad.b, [0i64].as_slice(), false, Kind::Float);
+}
+
+/// The gradient with respect to the pre-activation of the layer below:
+/// `dz` (first `rows` rows, with respect to this layer's output) through
+/// this layer's weights and through the ReLU that produced its input `x`,
+/// written into `buffer` and returned as a view of it.
+pub(crate) fn input_gradient(
+    layer: &Linear,
+    x: &Tensor,
+    dz: &Tensor,
+    buffer: &Tensor,
+    rows: i64,
+) -> Tensor {
+    let next = buffer.narrow(0, 0, rows);
+    let _ = dz.mm_out(&next, &layer.w.tr());
+    let _ = x
+        .narrow(0, 0, rows)
+        .threshold_backward_grad_input(&next, &next, 0.0);
+    next
 }
 
 /// Multiply-add FLOPs (2 per MAC) of one forward pass over `rows` rows.

@@ -4,6 +4,7 @@
 mod update;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -12,12 +13,18 @@ use tch::{Device, Kind, Tensor};
 use waymaker::{Agent, Error, Metrics, Result, SeededRng, Transition};
 
 use crate::adam::{FlatAdam, Group};
+use crate::helper_thread::HelperThread;
 use crate::networks::{self, Linear};
 use crate::replay_buffer::ReplayBuffer;
 use crate::squashed_gaussian;
 use crate::SacConfig;
 pub(crate) use update::Minibatch;
 use update::Workspace;
+
+/// The Adam groups of the flat parameters: the critics, the actor, `log alpha`.
+pub(crate) const CRITIC_GROUP: usize = 0;
+pub(crate) const ACTOR_GROUP: usize = 1;
+pub(crate) const ALPHA_GROUP: usize = 2;
 
 /// Progress counters, saved with the agent.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -62,6 +69,8 @@ pub struct Sac {
     pub(crate) counters: SacCounters,
     target_entropy: f64,
     workspace: Workspace,
+    /// The second thread of an update on the CPU with 2 or more threads.
+    helper: Option<Arc<HelperThread>>,
     index_scratch: Vec<i64>,
     noise_scratch: Vec<f32>,
     obs_scratch: Vec<f32>,
@@ -90,7 +99,22 @@ impl Sac {
             )));
         }
         let device = config.device.resolve()?;
-        tch::set_num_threads(config.threads() as i32);
+        // On the CPU with 2 or more threads, an update's independent halves
+        // run side by side, each half with its share of libtorch threads.
+        let threads = config.threads();
+        let helper = if device == Device::Cpu && threads >= 2 {
+            let helper = HelperThread::new(threads / 2)
+                .map_err(|e| Error::Backend(format!("SAC: cannot start its helper thread: {e}")))?;
+            Some(Arc::new(helper))
+        } else {
+            None
+        };
+        let own_threads = if helper.is_some() {
+            threads - threads / 2
+        } else {
+            threads
+        };
+        tch::set_num_threads(own_threads as i32);
         let actor_dims = networks::actor_dims(obs_dim, action_dim, &config.actor_hidden);
         let critic_dims = networks::critic_dims(obs_dim, action_dim, &config.critic_hidden);
         let critic_numel = networks::mlp_numel(&critic_dims, 2);
@@ -118,9 +142,17 @@ impl Sac {
         let log_alpha_grad = grads.narrow(0, (critic_numel + actor_numel) as i64, 1);
         let target_critic = networks::layer_views(&target, 0, &critic_dims, 2);
         let twins = |stacked: &[Linear]| [0, 1].map(|c| networks::select(stacked, c));
-        let workspace = Workspace::new(&actor_dims, &critic_dims, config.batch_size, device);
+        let workspace = Workspace::new(
+            &actor,
+            &actor_dims,
+            &critic_dims,
+            config.batch_size,
+            &target,
+            &params.narrow(0, 0, critic_numel as i64),
+        );
 
         let groups = vec![
+            // CRITIC_GROUP, ACTOR_GROUP, ALPHA_GROUP
             Group {
                 start: 0,
                 len: critic_numel as i64,
@@ -170,6 +202,7 @@ impl Sac {
             counters: SacCounters::default(),
             target_entropy,
             workspace,
+            helper,
             index_scratch: Vec::new(),
             noise_scratch: Vec::new(),
             obs_scratch: Vec::new(),

@@ -8,11 +8,12 @@
 //! checked against the autograd version in `reference.rs`.
 
 use rand::Rng;
-use tch::{Device, Kind, Tensor};
+use tch::{Kind, Tensor};
 
 use waymaker::{Error, Metrics, Result, Transition};
 
-use super::{host, Sac};
+use super::{host, Sac, ACTOR_GROUP, ALPHA_GROUP, CRITIC_GROUP};
+use crate::helper_thread::HelperThread;
 use crate::networks::{self, Activations, Linear};
 use crate::squashed_gaussian::{self, Squashed};
 
@@ -29,38 +30,97 @@ pub(crate) struct Minibatch {
 pub(super) struct Workspace {
     /// The actor on `[s; s']` (`2B` rows).
     actor: Activations,
+    /// The same buffers as `actor`, rows `0..B` (`s`) and `B..2B` (`s'`).
+    actor_halves: [Activations; 2],
     /// Critic 0 and critic 1 on `[(s, a); (s, a~)]` (`2B` rows, one input).
     critics: [Activations; 2],
     /// Target critics 0 and 1 on `(s', a')` (`B` rows, one input).
     targets: [Activations; 2],
-    /// Backward-pass buffers of the actor (`B` rows) and of a critic (`2B`
-    /// rows, used by one critic after the other).
-    actor_backward: Vec<Tensor>,
-    critic_backward: Vec<Tensor>,
+    /// Backward-pass buffers of each critic (`2B` rows; the actor's are the
+    /// second side's).
+    critic_backward: [Vec<Tensor>; 2],
     /// `dJ_pi / d a~` summed over both critics, `[B, action_dim]`.
     d_action: Tensor,
+    /// What the second side of a [`join`] works on.
+    second: SecondSide,
+}
+
+/// Handles, to the same storage as the workspace's and the agent's, that
+/// the second side of a [`join`] uses (a tensor handle belongs to one
+/// thread at a time, so each side has its own).
+struct SecondSide {
+    /// The actor's layers.
+    actor: Vec<Linear>,
+    /// The actor's layer inputs on `s` (rows `0..B`).
+    actor_inputs: Vec<Tensor>,
+    /// The actor's backward-pass buffers (`B` rows).
+    actor_backward: Vec<Tensor>,
+    /// `dJ_pi / d a~`.
+    d_action: Tensor,
+    /// The target critics, and the critic part of the parameters.
+    target: Tensor,
+    critic_params: Tensor,
 }
 
 impl Workspace {
+    /// Buffers for an actor with layers `actor` and widths `actor_dims`,
+    /// critics of widths `critic_dims`, and the Polyak update of `target`
+    /// toward `critic_params`.
     pub(super) fn new(
+        actor: &[Linear],
         actor_dims: &[usize],
         critic_dims: &[usize],
         batch: usize,
-        device: Device,
+        target: &Tensor,
+        critic_params: &Tensor,
     ) -> Self {
+        let device = target.device();
         let b = batch as i64;
         let empty =
             |rows: i64, cols: usize| Tensor::empty([rows, cols as i64], (Kind::Float, device));
         let actor_input = empty(2 * b, actor_dims[0]);
         let critic_input = empty(2 * b, critic_dims[0]);
         let target_input = empty(b, critic_dims[0]);
+        let actor_acts = Activations::new(&actor_input, actor_dims);
+        let actor_halves = [0, b].map(|start| actor_acts.rows(start, b));
+        let d_action = empty(b, *actor_dims.last().expect("actor output") / 2);
+        let second = SecondSide {
+            actor: actor.iter().map(Linear::shallow_clone).collect(),
+            actor_inputs: actor_halves[0]
+                .inputs
+                .iter()
+                .map(Tensor::shallow_clone)
+                .collect(),
+            actor_backward: networks::backward_buffers(actor_dims, b, device),
+            d_action: d_action.shallow_clone(),
+            target: target.shallow_clone(),
+            critic_params: critic_params.shallow_clone(),
+        };
         Self {
-            actor: Activations::new(&actor_input, actor_dims),
+            actor: actor_acts,
+            actor_halves,
             critics: [0, 1].map(|_| Activations::new(&critic_input, critic_dims)),
             targets: [0, 1].map(|_| Activations::new(&target_input, critic_dims)),
-            actor_backward: networks::backward_buffers(actor_dims, b, device),
-            critic_backward: networks::backward_buffers(critic_dims, 2 * b, device),
-            d_action: empty(b, *actor_dims.last().expect("actor output") / 2),
+            critic_backward: [0, 1].map(|_| networks::backward_buffers(critic_dims, 2 * b, device)),
+            d_action,
+            second,
+        }
+    }
+}
+
+/// Runs `here` and `there`: side by side when the agent has a helper thread,
+/// else one after the other. The two never touch the same output, so the
+/// result is the same either way.
+fn join<RA, RB: Send>(
+    helper: Option<&HelperThread>,
+    here: impl FnOnce() -> RA,
+    there: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    match helper {
+        Some(helper) => helper.join(here, there),
+        None => {
+            let a = here();
+            (a, there())
         }
     }
 }
@@ -182,25 +242,27 @@ impl Sac {
         batch: &Minibatch,
         with_stats: bool,
     ) -> Option<UpdateStats> {
+        let helper = self.helper.clone();
+        let helper = helper.as_deref();
         let columns = self.columns(batch);
-        // a~ ~ pi(.|s) and a' ~ pi(.|s'), in one actor pass.
-        let (pi, next) = self.sample_actions(&columns, &batch.noise);
+        // a~ ~ pi(.|s) and a' ~ pi(.|s'): the actor on s beside the actor on s'.
+        let (pi, next) = self.sample_actions(&columns, &batch.noise, helper);
         let alpha = self.log_alpha.exp();
+        // Q'_i(s', a') and Q_i on [(s, a); (s, a~)], critic 0 beside critic 1.
+        self.critic_forward(&columns, &pi, &next, helper);
         // y = scale r + γ^H (min_i Q'_i(s', a') - alpha log pi(a'|s')).
-        let y = critic_target(
-            &self.target_critics,
-            &mut self.workspace.targets,
+        let y = soft_target(
+            &self.workspace.targets,
             &columns.reward,
             &columns.discount,
-            &columns.next_obs,
             &next,
             &alpha,
             self.config.reward_scale,
         );
         // J_Q, and the part of dJ_pi / da~ that passes through the critics.
-        let critics = self.critic_gradients(&columns, &pi, &y);
+        let critics = self.critic_gradients(&y, helper);
         // J_pi, through a~ = tanh(u) and the alpha log pi term.
-        self.actor_gradient(&pi, &alpha);
+        self.actor_gradient(&pi, &alpha, helper);
         // J_alpha.
         let mean_log_prob = pi.log_prob.mean(Kind::Float);
         self.temperature_gradient(&mean_log_prob);
@@ -221,33 +283,73 @@ impl Sac {
         }
     }
 
-    /// The actor on `s` and `s'` in one pass: `(a~, a')`, reparameterized
-    /// by the minibatch's noise.
-    fn sample_actions(&mut self, columns: &Columns, noise: &Tensor) -> (Squashed, Squashed) {
+    /// The actor on `s` and on `s'` (into one buffer of `2B` rows), and the
+    /// reparameterized samples `(a~, a')` from the minibatch's noise.
+    fn sample_actions(
+        &mut self,
+        columns: &Columns,
+        noise: &Tensor,
+        helper: Option<&HelperThread>,
+    ) -> (Squashed, Squashed) {
         let b = self.config.batch_size as i64;
         let da = self.action_dim as i64;
+        let actor = &self.actor;
         let ws = &mut self.workspace;
         let _ = Tensor::cat_out(&ws.actor.inputs[0], &[&columns.obs, &columns.next_obs], 0);
-        ws.actor.forward(&self.actor);
+        let [on_s, on_next] = &mut ws.actor_halves;
+        let second_actor = &mut ws.second.actor;
+        join(
+            helper,
+            || on_s.forward(actor),
+            move || on_next.forward(second_actor),
+        );
         let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
         let policy = squashed_gaussian::sample(&ws.actor.out, noise, da, lo, hi);
         (policy.head(b), policy.tail(b))
     }
 
-    /// The twin critics on `(s, a)` and `(s, a~)` in one pass each, and
-    /// their backward passes: the gradient of `J_Q` into the critics'
-    /// weights and the critics' part of `dJ_pi / da~` into the workspace's
-    /// `d_action`.
-    fn critic_gradients(&mut self, columns: &Columns, pi: &Squashed, y: &Tensor) -> CriticOutputs {
+    /// The target critics on `(s', a')` and the critics on `[(s, a); (s,
+    /// a~)]`, critic 0 and its target beside critic 1 and its target.
+    fn critic_forward(
+        &mut self,
+        columns: &Columns,
+        pi: &Squashed,
+        next: &Squashed,
+        helper: Option<&HelperThread>,
+    ) {
         let b = self.config.batch_size as i64;
-        let (ds, da) = (self.obs_dim as i64, self.action_dim as i64);
         let ws = &mut self.workspace;
+        let _ = Tensor::cat_out(
+            &ws.targets[0].inputs[0],
+            &[&columns.next_obs, &next.action],
+            1,
+        );
         let input = &ws.critics[0].inputs[0];
         input.narrow(0, 0, b).copy_(&columns.obs_action);
         let _ = Tensor::cat_out(&input.narrow(0, b, b), &[&columns.obs, &pi.action], 1);
-        for (acts, layers) in ws.critics.iter_mut().zip(&self.critics) {
-            acts.forward(layers);
-        }
+        let [target0, target1] = &mut ws.targets;
+        let [critic0, critic1] = &mut ws.critics;
+        let [target_layers0, target_layers1] = &mut self.target_critics;
+        let [layers0, layers1] = &mut self.critics;
+        join(
+            helper,
+            || {
+                target0.forward(target_layers0);
+                critic0.forward(layers0);
+            },
+            move || {
+                target1.forward(target_layers1);
+                critic1.forward(layers1);
+            },
+        );
+    }
+
+    /// The twins' backward passes, critic 0 beside critic 1: the gradient of
+    /// `J_Q` into the critics' weights and the critics' part of `dJ_pi /
+    /// da~` into the workspace's `d_action`.
+    fn critic_gradients(&mut self, y: &Tensor, helper: Option<&HelperThread>) -> CriticOutputs {
+        let b = self.config.batch_size as i64;
+        let ws = &mut self.workspace;
         let q = [0, 1].map(|c| &ws.critics[c].out);
         let q_data = q.map(|q| q.narrow(0, 0, b));
         let q_pi = q.map(|q| q.narrow(0, b, b));
@@ -258,48 +360,77 @@ impl Sac {
         // pass runs on the (s, a) rows (its weight gradients) and only its
         // own (s, a~) rows (its part of dJ_pi/da~, through the action
         // columns of its first layer).
-        let inv_b = 1.0 / b as f64;
         let td = q_data.each_ref().map(|q| q - y);
         let first_is_min = q_pi[0].le_tensor(&q_pi[1]).view([-1]);
-        let smaller = [&first_is_min, &first_is_min.logical_not()].map(|m| m.nonzero().view([-1]));
-        for c in 0..2 {
-            let rows = &smaller[c];
-            let n = rows.size()[0];
-            ws.critics[c].keep_rows(b, rows);
-            let d_q_pi = Tensor::full([n, 1], -inv_b, (Kind::Float, self.device));
-            let dq = Tensor::cat(&[&td[c] * inv_b, d_q_pi], 0);
-            let dz = networks::backward(
-                &self.critics[c],
-                &self.critic_grads[c],
-                &ws.critics[c],
-                &dq,
-                &ws.critic_backward,
-                b + n,
-                b,
-            );
-            let w_action = self.critics[c][0].w.narrow(0, ds, da).tr();
-            let d_action = dz.narrow(0, b, n).mm(&w_action);
-            let _ = ws.d_action.index_copy_(0, rows, &d_action);
-        }
+        let [rows0, rows1] =
+            [&first_is_min, &first_is_min.logical_not()].map(|m| m.nonzero().view([-1]));
+        let [acts0, acts1] = &mut ws.critics;
+        let [buffers0, buffers1] = &mut ws.critic_backward;
+        let [layers0, layers1] = &mut self.critics;
+        let [grads0, grads1] = &mut self.critic_grads;
+        let d_action1 = &mut ws.second.d_action;
+        let td1 = td[1].shallow_clone();
+        let obs_dim = self.obs_dim as i64;
+        join(
+            helper,
+            || {
+                critic_backward(
+                    acts0,
+                    layers0,
+                    grads0,
+                    buffers0,
+                    &ws.d_action,
+                    &td[0],
+                    &rows0,
+                    b,
+                    obs_dim,
+                )
+            },
+            move || {
+                critic_backward(
+                    acts1, layers1, grads1, buffers1, d_action1, &td1, &rows1, b, obs_dim,
+                )
+            },
+        );
         CriticOutputs { q_data, q_pi, td }
     }
 
     /// The actor's backward pass from `dJ_pi / da~` (in the workspace) and
-    /// the `alpha log pi` term.
-    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor) {
+    /// the `alpha log pi` term; at each layer its weight gradient beside the
+    /// gradient it passes down.
+    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor, helper: Option<&HelperThread>) {
         let b = self.config.batch_size as i64;
-        let ws = &self.workspace;
+        let Workspace {
+            actor_halves,
+            d_action,
+            second,
+            ..
+        } = &mut self.workspace;
         let d_log_prob = alpha * (1.0 / b as f64);
-        let d_out = pi.backward(&ws.d_action, &d_log_prob);
-        let _ = networks::backward(
-            &self.actor,
-            &self.actor_grad,
-            &ws.actor,
-            &d_out,
-            &ws.actor_backward,
-            b,
-            b,
-        );
+        let mut dz = pi.backward(d_action, &d_log_prob);
+        let inputs = &actor_halves[0].inputs;
+        for k in (0..self.actor.len()).rev() {
+            if k == 0 {
+                networks::weight_gradient(&self.actor_grad[0], &inputs[0], &dz, b);
+                break;
+            }
+            let s = &mut *second;
+            let dz_second = dz.shallow_clone();
+            let (_, below) = join(
+                helper,
+                || networks::weight_gradient(&self.actor_grad[k], &inputs[k], &dz, b),
+                move || {
+                    networks::input_gradient(
+                        &s.actor[k],
+                        &s.actor_inputs[k],
+                        &dz_second,
+                        &s.actor_backward[k - 1],
+                        b,
+                    )
+                },
+            );
+            dz = below;
+        }
     }
 
     /// `dJ_alpha / d log alpha = -(mean log pi(a~|s) + H_target)` (0 with a
@@ -343,13 +474,33 @@ impl Sac {
     }
 
     /// One Adam step on all parameters, then the Polyak update of the target
-    /// critics.
+    /// critics: the critics' step and the Polyak update beside the actor's
+    /// and the temperature's step.
     pub(crate) fn apply_gradients(&mut self) {
-        self.adam.step(&mut self.params, &self.grads);
-        let _ = self.target.lerp_(
-            &self.params.narrow(0, 0, self.critic_numel as i64),
-            self.config.tau,
-        );
+        let tau = self.config.tau;
+        let second = &mut self.workspace.second;
+        match self.adam.host_step(&self.params, &self.grads) {
+            Some(step) => {
+                let helper = self.helper.clone();
+                let step = &step;
+                join(
+                    helper.as_deref(),
+                    // SAFETY: the two sides step different groups.
+                    || unsafe {
+                        step.apply(ACTOR_GROUP);
+                        step.apply(ALPHA_GROUP);
+                    },
+                    move || {
+                        unsafe { step.apply(CRITIC_GROUP) };
+                        polyak(&second.target, &second.critic_params, tau);
+                    },
+                );
+            }
+            None => {
+                self.adam.step(&mut self.params, &self.grads);
+                polyak(&second.target, &second.critic_params, tau);
+            }
+        }
         self.counters.gradient_steps += 1;
     }
 
@@ -427,10 +578,58 @@ impl Sac {
     }
 }
 
+/// The Polyak update `target += tau (params - target)`.
+fn polyak(target: &Tensor, params: &Tensor, tau: f64) {
+    let _ = target.shallow_clone().lerp_(params, tau);
+}
+
+/// One critic's backward pass for a minibatch of `b` rows: the gradient of
+/// `J_Q` (from the TD errors `td`) into its weights, and its part of `dJ_pi /
+/// da~` (on the `(s, a~)` rows `rows` where it is the smaller critic) into
+/// those rows of `d_action`.
+#[allow(clippy::too_many_arguments)]
+fn critic_backward(
+    acts: &mut Activations,
+    layers: &[Linear],
+    grads: &[Linear],
+    buffers: &[Tensor],
+    d_action: &Tensor,
+    td: &Tensor,
+    rows: &Tensor,
+    b: i64,
+    obs_dim: i64,
+) {
+    let inv_b = 1.0 / b as f64;
+    let n = rows.size()[0];
+    let action_dim = d_action.size()[1];
+    acts.keep_rows(b, rows);
+    let d_q_pi = Tensor::full([n, 1], -inv_b, (Kind::Float, td.device()));
+    let dq = Tensor::cat(&[td * inv_b, d_q_pi], 0);
+    let dz = networks::backward(layers, grads, acts, &dq, buffers, b + n, b);
+    let w_action = layers[0].w.narrow(0, obs_dim, action_dim).tr();
+    let d_rows = dz.narrow(0, b, n).mm(&w_action);
+    let _ = d_action.shallow_clone().index_copy_(0, rows, &d_rows);
+}
+
 /// The critic target `y = scale r + (1 - terminated) gamma^H (min_i
-/// Q'_i(s', a') - alpha log pi(a'|s'))`, `[n, 1]`, with `discount = (1 -
-/// terminated) gamma^H` precomputed per transition; `targets` are the target
-/// critics' buffers for the `n` rows (one shared input).
+/// Q'_i(s', a') - alpha log pi(a'|s'))`, `[n, 1]`, from the target critics'
+/// forward passes `targets` on `(s', a')`, with `discount = (1 - terminated)
+/// gamma^H` precomputed per transition.
+fn soft_target(
+    targets: &[Activations; 2],
+    reward: &Tensor,
+    discount: &Tensor,
+    next: &Squashed,
+    alpha: &Tensor,
+    reward_scale: f64,
+) -> Tensor {
+    let q_next = targets[0].out.minimum(&targets[1].out);
+    let soft_value = q_next - alpha * &next.log_prob;
+    reward * reward_scale + discount * soft_value
+}
+
+/// The target critics' forward passes on `(s', a')` (`targets` are their
+/// buffers for the `n` rows, one shared input), then [`soft_target`].
 #[allow(clippy::too_many_arguments)]
 fn critic_target(
     target_critics: &[Vec<Linear>; 2],
@@ -446,7 +645,5 @@ fn critic_target(
     for (acts, layers) in targets.iter_mut().zip(target_critics) {
         acts.forward(layers);
     }
-    let q_next = targets[0].out.minimum(&targets[1].out);
-    let soft_value = q_next - alpha * &next.log_prob;
-    reward * reward_scale + discount * soft_value
+    soft_target(targets, reward, discount, next, alpha, reward_scale)
 }
