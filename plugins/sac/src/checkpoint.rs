@@ -36,32 +36,51 @@ const FORMAT_VERSION: u32 = 1;
 /// Config fields that may differ between the run that saved and the one that loads.
 const FREE_FIELDS: [&str; 2] = ["device", "num_threads"];
 
+/// The header of both files: what they record about the agent that wrote
+/// them (the format, its configuration and dimensions, its counters and
+/// its generator) and the layout `L` of what follows.
 #[derive(Serialize, Deserialize)]
-struct Header {
+struct Header<L> {
     format_version: u32,
     config: SacConfig,
     observation_dim: usize,
     action_dim: usize,
+    counters: SacCounters,
+    rng: SeededRng,
+    /// Written beside the fields above (so that the JSON stays flat).
+    #[serde(flatten)]
+    layout: L,
+}
+
+impl<L> Header<L> {
+    fn new(sac: &Sac, layout: L) -> Self {
+        Self {
+            format_version: FORMAT_VERSION,
+            config: sac.config.clone(),
+            observation_dim: sac.obs_dim,
+            action_dim: sac.action_dim,
+            counters: sac.counters,
+            rng: sac.rng.clone(),
+            layout,
+        }
+    }
+}
+
+/// What a checkpoint file holds after its header.
+#[derive(Serialize, Deserialize)]
+struct CheckpointLayout {
     num_params: usize,
     num_critic_params: usize,
     buffer_len: usize,
     buffer_next: usize,
     buffer_width: usize,
     adam_step: u64,
-    counters: SacCounters,
-    rng: SeededRng,
 }
 
-/// The header of a policy file.
+/// What a policy file holds after its header.
 #[derive(Serialize, Deserialize)]
-struct PolicyHeader {
-    format_version: u32,
-    config: SacConfig,
-    observation_dim: usize,
-    action_dim: usize,
+struct PolicyLayout {
     num_actor_params: usize,
-    counters: SacCounters,
-    rng: SeededRng,
 }
 
 fn ckpt_err(path: &Path, message: impl Into<String>) -> Error {
@@ -74,20 +93,17 @@ fn ckpt_err(path: &Path, message: impl Into<String>) -> Error {
 /// Writes the agent atomically to `dir/sac_checkpoint.bin`.
 pub(crate) fn save(sac: &Sac, dir: &Path) -> Result<()> {
     let (rows, next) = sac.buffer.export();
-    let header = Header {
-        format_version: FORMAT_VERSION,
-        config: sac.config.clone(),
-        observation_dim: sac.obs_dim,
-        action_dim: sac.action_dim,
-        num_params: sac.critic_numel + sac.actor_numel + 1,
-        num_critic_params: sac.critic_numel,
-        buffer_len: sac.buffer.len(),
-        buffer_next: next,
-        buffer_width: sac.buffer.columns().width as usize,
-        adam_step: sac.adam.step,
-        counters: sac.counters,
-        rng: sac.rng.clone(),
-    };
+    let header = Header::new(
+        sac,
+        CheckpointLayout {
+            num_params: sac.critic_numel + sac.actor_numel + 1,
+            num_critic_params: sac.critic_numel,
+            buffer_len: sac.buffer.len(),
+            buffer_next: next,
+            buffer_width: sac.buffer.columns().width as usize,
+            adam_step: sac.adam.step,
+        },
+    );
     let blobs = [
         host(&sac.params),
         host(&sac.adam.m),
@@ -101,15 +117,12 @@ pub(crate) fn save(sac: &Sac, dir: &Path) -> Result<()> {
 /// Writes the policy (actor and temperature) atomically to
 /// `dir/sac_policy.bin`.
 pub(crate) fn save_policy(sac: &Sac, dir: &Path) -> Result<()> {
-    let header = PolicyHeader {
-        format_version: FORMAT_VERSION,
-        config: sac.config.clone(),
-        observation_dim: sac.obs_dim,
-        action_dim: sac.action_dim,
-        num_actor_params: sac.actor_numel,
-        counters: sac.counters,
-        rng: sac.rng.clone(),
-    };
+    let header = Header::new(
+        sac,
+        PolicyLayout {
+            num_actor_params: sac.actor_numel,
+        },
+    );
     let policy = sac
         .params
         .narrow(0, sac.critic_numel as i64, sac.actor_numel as i64 + 1);
@@ -171,13 +184,8 @@ fn read_blob(r: &mut impl Read, n: usize, path: &Path, what: &str) -> Result<Vec
 
 /// Checks that the file was made with the same configuration (except the
 /// fields that only choose where to run) and dimensions.
-fn check_compatible(
-    sac: &Sac,
-    format_version: u32,
-    config: &SacConfig,
-    dims: [usize; 2],
-    path: &Path,
-) -> Result<()> {
+fn check_compatible<L>(sac: &Sac, identity: &Header<L>, path: &Path) -> Result<()> {
+    let format_version = identity.format_version;
     if format_version != FORMAT_VERSION {
         return Err(ckpt_err(
             path,
@@ -185,8 +193,8 @@ fn check_compatible(
         ));
     }
     for (field, saved, now) in [
-        ("observation_dim", dims[0], sac.obs_dim),
-        ("action_dim", dims[1], sac.action_dim),
+        ("observation_dim", identity.observation_dim, sac.obs_dim),
+        ("action_dim", identity.action_dim, sac.action_dim),
     ] {
         if saved != now {
             return Err(ckpt_err(
@@ -199,7 +207,7 @@ fn check_compatible(
         Ok(serde_json::Value::Object(m)) => m,
         _ => serde_json::Map::new(),
     };
-    let (saved, now) = (as_map(config), as_map(&sac.config));
+    let (saved, now) = (as_map(&identity.config), as_map(&sac.config));
     for (key, value) in &now {
         if FREE_FIELDS.contains(&key.as_str()) {
             continue;
@@ -262,9 +270,10 @@ fn expect_end(r: &mut impl Read, path: &Path, after: &str) -> Result<()> {
 /// Restores the agent from `dir/sac_checkpoint.bin`; the agent is left
 /// unchanged when the file is missing, corrupt or does not match.
 pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
-    let (header, mut r, path) = read_header::<Header>(dir, CHECKPOINT_FILE, MAGIC)?;
-    let dims = [header.observation_dim, header.action_dim];
-    check_compatible(sac, header.format_version, &header.config, dims, &path)?;
+    let (header, mut r, path) =
+        read_header::<Header<CheckpointLayout>>(dir, CHECKPOINT_FILE, MAGIC)?;
+    check_compatible(sac, &header, &path)?;
+    let (counters, rng, header) = (header.counters, header.rng, header.layout);
     let expected_params = sac.critic_numel + sac.actor_numel + 1;
     if header.num_params != expected_params
         || header.num_critic_params != sac.critic_numel
@@ -304,8 +313,8 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
     upload(&sac.adam.v, &v);
     upload(&sac.target, &target);
     sac.adam.step = header.adam_step;
-    sac.counters = header.counters;
-    sac.rng = header.rng;
+    sac.counters = counters;
+    sac.rng = rng;
     Ok(())
 }
 
@@ -314,9 +323,10 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
 /// optimizer state and replay buffer are left as they are. The agent is
 /// left unchanged when the file is missing, corrupt or does not match.
 pub(crate) fn load_policy(sac: &mut Sac, dir: &Path) -> Result<()> {
-    let (header, mut r, path) = read_header::<PolicyHeader>(dir, POLICY_FILE, POLICY_MAGIC)?;
-    let dims = [header.observation_dim, header.action_dim];
-    check_compatible(sac, header.format_version, &header.config, dims, &path)?;
+    let (header, mut r, path) =
+        read_header::<Header<PolicyLayout>>(dir, POLICY_FILE, POLICY_MAGIC)?;
+    check_compatible(sac, &header, &path)?;
+    let (counters, rng, header) = (header.counters, header.rng, header.layout);
     if header.num_actor_params != sac.actor_numel {
         return Err(ckpt_err(&path, "actor layout differs from this agent's"));
     }
@@ -326,7 +336,7 @@ pub(crate) fn load_policy(sac: &mut Sac, dir: &Path) -> Result<()> {
         .params
         .narrow(0, sac.critic_numel as i64, sac.actor_numel as i64 + 1);
     dst.copy_(&Tensor::from_slice(&policy));
-    sac.counters = header.counters;
-    sac.rng = header.rng;
+    sac.counters = counters;
+    sac.rng = rng;
     Ok(())
 }
