@@ -184,8 +184,8 @@ fn read_blob(r: &mut impl Read, n: usize, path: &Path, what: &str) -> Result<Vec
 
 /// Checks that the file was made with the same configuration (except the
 /// fields that only choose where to run) and dimensions.
-fn check_compatible<L>(sac: &Sac, identity: &Header<L>, path: &Path) -> Result<()> {
-    let format_version = identity.format_version;
+fn check_compatible<L>(sac: &Sac, header: &Header<L>, path: &Path) -> Result<()> {
+    let format_version = header.format_version;
     if format_version != FORMAT_VERSION {
         return Err(ckpt_err(
             path,
@@ -193,8 +193,8 @@ fn check_compatible<L>(sac: &Sac, identity: &Header<L>, path: &Path) -> Result<(
         ));
     }
     for (field, saved, now) in [
-        ("observation_dim", identity.observation_dim, sac.obs_dim),
-        ("action_dim", identity.action_dim, sac.action_dim),
+        ("observation_dim", header.observation_dim, sac.obs_dim),
+        ("action_dim", header.action_dim, sac.action_dim),
     ] {
         if saved != now {
             return Err(ckpt_err(
@@ -207,7 +207,7 @@ fn check_compatible<L>(sac: &Sac, identity: &Header<L>, path: &Path) -> Result<(
         Ok(serde_json::Value::Object(m)) => m,
         _ => serde_json::Map::new(),
     };
-    let (saved, now) = (as_map(&identity.config), as_map(&sac.config));
+    let (saved, now) = (as_map(&header.config), as_map(&sac.config));
     for (key, value) in &now {
         if FREE_FIELDS.contains(&key.as_str()) {
             continue;

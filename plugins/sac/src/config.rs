@@ -213,16 +213,14 @@ impl SacConfig {
             );
         }
         if self.num_threads.is_none() {
-            if let Ok(v) = std::env::var("OMP_NUM_THREADS") {
-                if !v.trim().parse::<usize>().is_ok_and(|n| n >= 1) {
-                    return bad(
-                        "num_threads",
-                        &format!(
-                            "left out, so the environment variable OMP_NUM_THREADS decides, \
-                             but it is {v:?}: expected an integer >= 1 (or set num_threads)"
-                        ),
-                    );
-                }
+            if let Some(Err(v)) = threads_from_env() {
+                return bad(
+                    "num_threads",
+                    &format!(
+                        "left out, so the environment variable OMP_NUM_THREADS decides, \
+                         but it is {v:?}: expected an integer >= 1 (or set num_threads)"
+                    ),
+                );
             }
         }
         Ok(())
@@ -241,18 +239,14 @@ impl SacConfig {
 
     /// The thread count this config asks for (see `num_threads`).
     pub fn threads(&self) -> usize {
-        self.num_threads.unwrap_or_else(|| {
-            let from_env = std::env::var("OMP_NUM_THREADS")
-                .ok()
-                .and_then(|v| v.trim().parse::<usize>().ok())
-                .filter(|&n| n >= 1);
-            from_env.unwrap_or_else(|| {
-                std::thread::available_parallelism()
+        self.num_threads
+            .unwrap_or_else(|| match threads_from_env() {
+                Some(Ok(n)) => n,
+                _ => std::thread::available_parallelism()
                     .map(|n| n.get())
                     .unwrap_or(1)
-                    .min(4)
+                    .min(4),
             })
-        })
     }
 }
 
@@ -304,4 +298,11 @@ impl SacConfig {
             ..self.clone()
         })
     }
+}
+
+/// `OMP_NUM_THREADS`: `None` when unset, its value when an integer >= 1,
+/// else the text it holds (which `validate` reports).
+fn threads_from_env() -> Option<std::result::Result<usize, String>> {
+    let v = std::env::var("OMP_NUM_THREADS").ok()?;
+    Some(v.trim().parse::<usize>().ok().filter(|&n| n >= 1).ok_or(v))
 }
