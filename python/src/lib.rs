@@ -10,14 +10,17 @@
 use std::path::Path;
 use std::sync::Mutex;
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::ndarray::{Array2, ArrayView1, Axis};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
 use waymaker::{AugmentedEnv, AugmentedStep, Error, PlannerStatus, Route, SeededRng};
 use waymaker_experiment::{presets, EnvConfig};
+use waymaker_threads::HelperThreads;
 
 /// A waymaker error as the Python exception a user expects.
 fn py_err(e: Error) -> PyErr {
@@ -82,6 +85,24 @@ impl Seeded {
         })?;
         let episode_seed: u64 = rng.random();
         Ok(self.env.reset(episode_seed))
+    }
+
+    /// Steps every action of `actions` in turn, resetting where an episode
+    /// ends; returns the env steps taken (the Rust reference loop of the
+    /// throughput benchmark, no Python per step).
+    fn run_actions<'a>(
+        &mut self,
+        actions: impl Iterator<Item = ArrayView1<'a, f64>>,
+    ) -> PyResult<u64> {
+        let mut env_steps = 0u64;
+        for row in actions {
+            let step = self.env.step(&row.to_vec()).map_err(py_err)?;
+            env_steps += step.duration as u64;
+            if step.terminated || step.truncated {
+                self.reset(None)?;
+            }
+        }
+        Ok(env_steps)
     }
 }
 
@@ -244,15 +265,7 @@ impl Env {
         let inner = exclusive(&mut self.inner);
         py.detach(|| {
             let started = std::time::Instant::now();
-            let mut env_steps = 0u64;
-            for row in actions.rows() {
-                let action: Vec<f64> = row.to_vec();
-                let step = inner.env.step(&action).map_err(py_err)?;
-                env_steps += step.duration as u64;
-                if step.terminated || step.truncated {
-                    inner.reset(None)?;
-                }
-            }
+            let env_steps = inner.run_actions(actions.rows().into_iter())?;
             Ok((env_steps, started.elapsed().as_secs_f64()))
         })
     }
@@ -273,6 +286,8 @@ struct VectorEnv {
     needs_reset: Vec<bool>,
     obs_dim: usize,
     action_dim: usize,
+    /// The threads that step the environments beside the caller.
+    threads: HelperThreads,
 }
 
 /// What one sub-environment's step produced.
@@ -289,14 +304,42 @@ struct SubStep {
     discounted_reward: f64,
 }
 
+/// One sub-environment's step of `action`.
+fn sub_step(e: &mut Seeded, action: &[f64]) -> PyResult<SubStep> {
+    let step = e.env.step(action).map_err(py_err)?;
+    let gamma = e.env.settings().gamma;
+    Ok(SubStep {
+        discounted_reward: discounted_sum(&step_rewards(&step), gamma),
+        reward: step.reward,
+        terminated: step.terminated,
+        truncated: step.truncated,
+        duration: step.duration,
+        planned: step.info.planned,
+        planner_failed: step.info.planner_failed,
+        success: step.info.success,
+        observation: step.observation,
+    })
+}
+
 #[pymethods]
 impl VectorEnv {
-    /// `num_envs` copies of the environment of `config` (see [`Env`]).
+    /// `num_envs` copies of the environment of `config` (see [`Env`]),
+    /// stepped on `num_threads` threads, the calling one included (default:
+    /// the cores, at most one per environment).
     #[new]
-    fn new(config: &str, num_envs: usize) -> PyResult<Self> {
+    #[pyo3(signature = (config, num_envs, num_threads=None))]
+    fn new(config: &str, num_envs: usize, num_threads: Option<usize>) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs: expected at least 1"));
         }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let num_threads = match num_threads {
+            Some(0) => return Err(PyValueError::new_err("num_threads: expected at least 1")),
+            Some(t) => t,
+            None => cores.min(num_envs),
+        };
+        let threads = HelperThreads::new(num_threads - 1, "waymaker-vector-env", || {})
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the env threads: {e}")))?;
         let envs = (0..num_envs)
             .map(|_| {
                 Ok(Mutex::new(Seeded {
@@ -312,6 +355,7 @@ impl VectorEnv {
             envs,
             obs_dim,
             action_dim,
+            threads,
         })
     }
 
@@ -383,70 +427,101 @@ impl VectorEnv {
                 self.action_dim
             )));
         }
-        let envs = &mut self.envs;
-        let needs_reset = &self.needs_reset;
-        let results: Vec<PyResult<SubStep>> = py.detach(|| {
-            envs.par_iter_mut()
-                .zip(needs_reset.par_iter())
-                .enumerate()
-                .map(|(i, (e, &reset))| {
-                    let e = exclusive(e);
-                    if reset {
-                        return Ok(SubStep {
-                            observation: e.reset(None)?,
-                            ..SubStep::default()
-                        });
-                    }
-                    let action: Vec<f64> = actions.row(i).to_vec();
-                    let step = e.env.step(&action).map_err(py_err)?;
-                    let gamma = e.env.settings().gamma;
-                    Ok(SubStep {
-                        discounted_reward: discounted_sum(&step_rewards(&step), gamma),
-                        reward: step.reward,
-                        terminated: step.terminated,
-                        truncated: step.truncated,
-                        duration: step.duration,
-                        planned: step.info.planned,
-                        planner_failed: step.info.planner_failed,
-                        success: step.info.success,
-                        observation: step.observation,
+        let (envs, needs_reset, threads) = (&self.envs, &self.needs_reset, &self.threads);
+        let slots: Vec<Mutex<Option<PyResult<SubStep>>>> =
+            envs.iter().map(|_| Mutex::new(None)).collect();
+        py.detach(|| {
+            threads.for_each_index(n, |i| {
+                let mut e = envs[i].lock().unwrap_or_else(|p| p.into_inner());
+                let result = if needs_reset[i] {
+                    e.reset(None).map(|observation| SubStep {
+                        observation,
+                        ..SubStep::default()
                     })
-                })
-                .collect()
+                } else {
+                    sub_step(&mut e, &actions.row(i).to_vec())
+                };
+                *slots[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(result);
+            })
         });
+        let results: Vec<PyResult<SubStep>> = slots
+            .into_iter()
+            .map(|slot| {
+                let slot = slot.into_inner().unwrap_or_else(|p| p.into_inner());
+                slot.expect("every environment was stepped")
+            })
+            .collect();
         let results = results.into_iter().collect::<PyResult<Vec<_>>>()?;
         let autoreset = self.needs_reset.clone();
         for (flag, r) in self.needs_reset.iter_mut().zip(&results) {
             *flag = r.terminated || r.truncated;
         }
-        let obs: Vec<f32> = results
-            .iter()
-            .flat_map(|r| to_f32(&r.observation))
-            .collect();
-        let column = |f: fn(&SubStep) -> bool| results.iter().map(f).collect::<Vec<bool>>();
+        // Arrays that own their memory (one Python object each, no
+        // container object behind them): cheaper than `from_vec` for the
+        // few numbers of one step.
+        let obs =
+            Array2::from_shape_fn((n, self.obs_dim), |(i, j)| results[i].observation[j] as f32);
+        let column = |f: fn(&SubStep) -> bool| PyArray1::from_iter(py, results.iter().map(f));
         let info = PyDict::new(py);
         info.set_item(
             "duration",
-            PyArray1::from_vec(py, results.iter().map(|r| r.duration as i64).collect()),
+            PyArray1::from_iter(py, results.iter().map(|r| r.duration as i64)),
         )?;
-        info.set_item("planned", PyArray1::from_vec(py, column(|r| r.planned)))?;
-        info.set_item(
-            "planner_failed",
-            PyArray1::from_vec(py, column(|r| r.planner_failed)),
-        )?;
-        info.set_item("success", PyArray1::from_vec(py, column(|r| r.success)))?;
+        info.set_item("planned", column(|r| r.planned))?;
+        info.set_item("planner_failed", column(|r| r.planner_failed))?;
+        info.set_item("success", column(|r| r.success))?;
         info.set_item(
             "discounted_reward",
-            PyArray1::from_vec(py, results.iter().map(|r| r.discounted_reward).collect()),
+            PyArray1::from_iter(py, results.iter().map(|r| r.discounted_reward)),
         )?;
-        info.set_item("autoreset", PyArray1::from_vec(py, autoreset))?;
+        info.set_item("autoreset", PyArray1::from_slice(py, &autoreset))?;
         Ok((
-            PyArray1::from_vec(py, obs).reshape([n, self.obs_dim])?,
-            PyArray1::from_vec(py, results.iter().map(|r| r.reward).collect()),
-            PyArray1::from_vec(py, column(|r| r.terminated)),
-            PyArray1::from_vec(py, column(|r| r.truncated)),
+            PyArray2::from_array(py, &obs),
+            PyArray1::from_iter(py, results.iter().map(|r| r.reward)),
+            column(|r| r.terminated),
+            column(|r| r.truncated),
             info,
         ))
+    }
+
+    /// Steps environment `i` through `actions[:, i]` (`[rows, num_envs,
+    /// action_dim]`), every environment on its own thread with no Python
+    /// and no step-by-step barrier between them, resetting where an episode
+    /// ends; returns `(env_steps, seconds)`. The Rust reference at full
+    /// parallelism for the throughput benchmark.
+    fn run_actions(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray3<'_, f64>,
+    ) -> PyResult<(u64, f64)> {
+        let actions = actions.as_array().to_owned();
+        let n = self.envs.len();
+        if actions.shape()[1..] != [n, self.action_dim] {
+            return Err(PyValueError::new_err(format!(
+                "actions: shape {:?}; expected [rows, {n}, {}]",
+                actions.shape(),
+                self.action_dim
+            )));
+        }
+        let (envs, threads) = (&self.envs, &self.threads);
+        let steps: Vec<Mutex<PyResult<u64>>> = envs.iter().map(|_| Mutex::new(Ok(0))).collect();
+        let seconds = py.detach(|| {
+            let started = std::time::Instant::now();
+            threads.for_each_index(n, |i| {
+                let mut e = envs[i].lock().unwrap_or_else(|p| p.into_inner());
+                let rows = actions
+                    .axis_iter(Axis(0))
+                    .map(|r| r.index_axis_move(Axis(0), i));
+                *steps[i].lock().unwrap_or_else(|p| p.into_inner()) = e.run_actions(rows);
+            });
+            started.elapsed().as_secs_f64()
+        });
+        self.needs_reset.fill(false);
+        let mut total = 0;
+        for s in steps {
+            total += s.into_inner().unwrap_or_else(|p| p.into_inner())?;
+        }
+        Ok((total, seconds))
     }
 }
 

@@ -10,10 +10,12 @@ import waymaker
 from conftest import short_config
 
 
-@pytest.mark.parametrize("num_envs", [1, 3])
-def test_the_vector_env_agrees_step_for_step_with_single_envs(num_envs: int) -> None:
+@pytest.mark.parametrize("num_envs,num_threads", [(1, None), (3, None), (3, 1), (4, 2), (2, 8)])
+def test_the_vector_env_agrees_step_for_step_with_single_envs(
+    num_envs: int, num_threads: int | None
+) -> None:
     config = short_config("pusher-4obs-mp-sac", 25)
-    vec = waymaker.vector(config, num_envs)
+    vec = waymaker.vector(config, num_envs, num_threads)
     singles = [waymaker.make(config) for _ in range(num_envs)]
     seed = 11
     obs, _ = vec.reset(seed=seed)
@@ -54,3 +56,23 @@ def test_the_vector_env_checks_the_action_shape() -> None:
         vec.step(np.zeros((3, 4)))
     with pytest.raises(ValueError, match="num_envs"):
         waymaker.vector("pusher-4obs-mp-sac", 0)
+    with pytest.raises(ValueError, match="num_threads"):
+        waymaker.vector("pusher-4obs-mp-sac", 2, 0)
+
+
+def test_the_rust_reference_loop_takes_the_steps_of_single_envs() -> None:
+    # The benchmark's reference: copy i runs column i of the actions.
+    config = short_config("pusher-4obs-mp-sac", 25)
+    actions = np.random.default_rng(3).uniform(-1, 1, size=(30, 3, 4))
+    vec = waymaker.vector(config, 3, 2)
+    vec.reset(seed=5)
+    steps, seconds = vec.unwrapped._env.run_actions(actions)
+    expected = 0
+    for i in range(3):
+        env = waymaker.make(config)
+        env.reset(seed=5 + i)
+        single_steps, _ = env.unwrapped._env.run_actions(np.ascontiguousarray(actions[:, i]))
+        expected += single_steps
+    assert steps == expected and seconds > 0
+    with pytest.raises(ValueError, match="shape"):
+        vec.unwrapped._env.run_actions(np.zeros((5, 2, 4)))

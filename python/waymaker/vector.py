@@ -16,7 +16,9 @@ from waymaker import _waymaker
 class WaymakerVectorEnv(VectorEnv):
     """``num_envs`` copies of a waymaker environment.
 
-    One ``step`` steps every copy on Rust threads with the GIL released and
+    One ``step`` steps every copy on Rust threads with the GIL released (the
+    calling thread and ``num_threads - 1`` helpers that wait for work
+    spinning, so a hand-over costs microseconds, not a wake-up) and
     returns NumPy arrays (no per-environment Python objects). A copy whose
     episode ended is reset by the next ``step``, which ignores its action
     and returns its first observation with reward 0 (Gymnasium's
@@ -28,8 +30,15 @@ class WaymakerVectorEnv(VectorEnv):
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, config: str = "pusher-4obs-mp-sac", num_envs: int = 1) -> None:
-        self._env = _waymaker.VectorEnv(str(config), int(num_envs))
+    def __init__(
+        self,
+        config: str = "pusher-4obs-mp-sac",
+        num_envs: int = 1,
+        num_threads: int | None = None,
+    ) -> None:
+        self._env = _waymaker.VectorEnv(
+            str(config), int(num_envs), None if num_threads is None else int(num_threads)
+        )
         self.config = str(config)
         self.num_envs = int(num_envs)
         self.gamma: float = self._env.gamma
@@ -61,6 +70,10 @@ class WaymakerVectorEnv(VectorEnv):
         return self._env.step(a)
 
 
-def vector(config: str = "pusher-4obs-mp-sac", num_envs: int = 1) -> WaymakerVectorEnv:
-    """``num_envs`` environments of ``config``, stepped together."""
-    return WaymakerVectorEnv(config, num_envs)
+def vector(
+    config: str = "pusher-4obs-mp-sac", num_envs: int = 1, num_threads: int | None = None
+) -> WaymakerVectorEnv:
+    """``num_envs`` environments of ``config``, stepped together on
+    ``num_threads`` threads (the calling one included; default: the cores,
+    at most one per environment)."""
+    return WaymakerVectorEnv(config, num_envs, num_threads)

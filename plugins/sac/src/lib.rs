@@ -50,7 +50,6 @@ mod adam;
 pub mod bench;
 pub mod checkpoint;
 mod config;
-mod helper_thread;
 mod networks;
 pub mod reference;
 pub mod replay_buffer;

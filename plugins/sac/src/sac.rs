@@ -2,6 +2,7 @@
 //! gradient update is in `sac/update.rs`.
 
 mod update;
+mod workspace;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -13,13 +14,13 @@ use tch::{Device, Kind, Tensor};
 use waymaker::{Agent, Error, Metrics, Result, SeededRng, Transition};
 
 use crate::adam::{FlatAdam, Group};
-use crate::helper_thread::HelperThread;
 use crate::networks::{self, Linear};
 use crate::replay_buffer::ReplayBuffer;
 use crate::squashed_gaussian;
 use crate::SacConfig;
 pub(crate) use update::Minibatch;
-use update::Workspace;
+use waymaker_threads::HelperThreads;
+use workspace::Workspace;
 
 /// The Adam groups of the flat parameters: the critics, the actor, `log alpha`.
 pub(crate) const CRITIC_GROUP: usize = 0;
@@ -70,7 +71,7 @@ pub struct Sac {
     target_entropy: f64,
     workspace: Workspace,
     /// The second thread of an update on the CPU with 2 or more threads.
-    helper: Option<Arc<HelperThread>>,
+    helper: Option<Arc<HelperThreads>>,
     index_scratch: Vec<i64>,
     noise_scratch: Vec<f32>,
     obs_scratch: Vec<f32>,
@@ -103,8 +104,11 @@ impl Sac {
         // run side by side, each half with its share of libtorch threads.
         let threads = config.threads();
         let helper = if device == Device::Cpu && threads >= 2 {
-            let helper = HelperThread::new(threads / 2)
-                .map_err(|e| Error::Backend(format!("SAC: cannot start its helper thread: {e}")))?;
+            let helper_threads = threads / 2;
+            let helper = HelperThreads::new(1, "waymaker-sac-helper", move || {
+                tch::set_num_threads(helper_threads as i32)
+            })
+            .map_err(|e| Error::Backend(format!("SAC: cannot start its helper thread: {e}")))?;
             Some(Arc::new(helper))
         } else {
             None

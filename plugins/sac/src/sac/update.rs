@@ -12,10 +12,11 @@ use tch::{Kind, Tensor};
 
 use waymaker::{Error, Metrics, Result, Transition};
 
+use super::workspace::Workspace;
 use super::{host, Sac, ACTOR_GROUP, ALPHA_GROUP, CRITIC_GROUP};
-use crate::helper_thread::HelperThread;
 use crate::networks::{self, Activations, Linear};
 use crate::squashed_gaussian::{self, Squashed};
+use waymaker_threads::HelperThreads;
 
 /// One minibatch on the device: the gathered rows and the policy noise for
 /// `s` (rows `0..B`) and `s'` (rows `B..2B`).
@@ -24,95 +25,11 @@ pub(crate) struct Minibatch {
     pub noise: Tensor,
 }
 
-/// Preallocated buffers of one update for the configured batch size `B`,
-/// so that an update allocates no large tensor (on the CPU, freeing and
-/// re-faulting large activations cost more than the elementwise work).
-pub(super) struct Workspace {
-    /// The actor on `[s; s']` (`2B` rows).
-    actor: Activations,
-    /// The same buffers as `actor`, rows `0..B` (`s`) and `B..2B` (`s'`).
-    actor_halves: [Activations; 2],
-    /// Critic 0 and critic 1 on `[(s, a); (s, a~)]` (`2B` rows, one input).
-    critics: [Activations; 2],
-    /// Target critics 0 and 1 on `(s', a')` (`B` rows, one input).
-    targets: [Activations; 2],
-    /// Backward-pass buffers of each critic (`2B` rows; the actor's are the
-    /// second side's).
-    critic_backward: [Vec<Tensor>; 2],
-    /// `dJ_pi / d a~` summed over both critics, `[B, action_dim]`.
-    d_action: Tensor,
-    /// What the second side of a [`join`] works on.
-    second: SecondSide,
-}
-
-/// Handles, to the same storage as the workspace's and the agent's, that
-/// the second side of a [`join`] uses (a tensor handle belongs to one
-/// thread at a time, so each side has its own).
-struct SecondSide {
-    /// The actor's layers.
-    actor: Vec<Linear>,
-    /// The actor's layer inputs on `s` (rows `0..B`).
-    actor_inputs: Vec<Tensor>,
-    /// The actor's backward-pass buffers (`B` rows).
-    actor_backward: Vec<Tensor>,
-    /// `dJ_pi / d a~`.
-    d_action: Tensor,
-    /// The target critics, and the critic part of the parameters.
-    target: Tensor,
-    critic_params: Tensor,
-}
-
-impl Workspace {
-    /// Buffers for an actor with layers `actor` and widths `actor_dims`,
-    /// critics of widths `critic_dims`, and the Polyak update of `target`
-    /// toward `critic_params`.
-    pub(super) fn new(
-        actor: &[Linear],
-        actor_dims: &[usize],
-        critic_dims: &[usize],
-        batch: usize,
-        target: &Tensor,
-        critic_params: &Tensor,
-    ) -> Self {
-        let device = target.device();
-        let b = batch as i64;
-        let empty =
-            |rows: i64, cols: usize| Tensor::empty([rows, cols as i64], (Kind::Float, device));
-        let actor_input = empty(2 * b, actor_dims[0]);
-        let critic_input = empty(2 * b, critic_dims[0]);
-        let target_input = empty(b, critic_dims[0]);
-        let actor_acts = Activations::new(&actor_input, actor_dims);
-        let actor_halves = [0, b].map(|start| actor_acts.rows(start, b));
-        let d_action = empty(b, *actor_dims.last().expect("actor output") / 2);
-        let second = SecondSide {
-            actor: actor.iter().map(Linear::shallow_clone).collect(),
-            actor_inputs: actor_halves[0]
-                .inputs
-                .iter()
-                .map(Tensor::shallow_clone)
-                .collect(),
-            actor_backward: networks::backward_buffers(actor_dims, b, device),
-            d_action: d_action.shallow_clone(),
-            target: target.shallow_clone(),
-            critic_params: critic_params.shallow_clone(),
-        };
-        Self {
-            actor: actor_acts,
-            actor_halves,
-            critics: [0, 1].map(|_| Activations::new(&critic_input, critic_dims)),
-            targets: [0, 1].map(|_| Activations::new(&target_input, critic_dims)),
-            critic_backward: [0, 1].map(|_| networks::backward_buffers(critic_dims, 2 * b, device)),
-            d_action,
-            second,
-        }
-    }
-}
-
 /// Runs `here` and `there`: side by side when the agent has a helper thread,
 /// else one after the other. The two never touch the same output, so the
 /// result is the same either way.
 fn join<RA, RB: Send>(
-    helper: Option<&HelperThread>,
+    helper: Option<&HelperThreads>,
     here: impl FnOnce() -> RA,
     there: impl FnOnce() -> RB + Send,
 ) -> (RA, RB) {
@@ -289,7 +206,7 @@ impl Sac {
         &mut self,
         columns: &Columns,
         noise: &Tensor,
-        helper: Option<&HelperThread>,
+        helper: Option<&HelperThreads>,
     ) -> (Squashed, Squashed) {
         let b = self.config.batch_size as i64;
         let da = self.action_dim as i64;
@@ -315,7 +232,7 @@ impl Sac {
         columns: &Columns,
         pi: &Squashed,
         next: &Squashed,
-        helper: Option<&HelperThread>,
+        helper: Option<&HelperThreads>,
     ) {
         let b = self.config.batch_size as i64;
         let ws = &mut self.workspace;
@@ -347,7 +264,7 @@ impl Sac {
     /// The twins' backward passes, critic 0 beside critic 1: the gradient of
     /// `J_Q` into the critics' weights and the critics' part of `dJ_pi /
     /// da~` into the workspace's `d_action`.
-    fn critic_gradients(&mut self, y: &Tensor, helper: Option<&HelperThread>) -> CriticOutputs {
+    fn critic_gradients(&mut self, y: &Tensor, helper: Option<&HelperThreads>) -> CriticOutputs {
         let b = self.config.batch_size as i64;
         let ws = &mut self.workspace;
         let q = [0, 1].map(|c| &ws.critics[c].out);
@@ -398,7 +315,7 @@ impl Sac {
     /// The actor's backward pass from `dJ_pi / da~` (in the workspace) and
     /// the `alpha log pi` term; at each layer its weight gradient beside the
     /// gradient it passes down.
-    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor, helper: Option<&HelperThread>) {
+    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor, helper: Option<&HelperThreads>) {
         let b = self.config.batch_size as i64;
         let Workspace {
             actor_halves,

@@ -1,0 +1,397 @@
+//! Long-lived helper threads for parallel work that is too short for a
+//! sleeping thread pool.
+//!
+//! Handing a job to a pool thread that sleeps, and sleeping until it is
+//! done, costs two wake-ups: tens of microseconds on a virtual machine, as
+//! long as the job itself when the job is one physics step or one small
+//! matrix product. [`HelperThreads`] keeps its threads and the caller
+//! spinning for a short while before they sleep, and the caller always does
+//! a share of the work itself, so a hand-over in a tight loop costs
+//! microseconds.
+//!
+//! - [`HelperThreads::join`] runs two closures side by side (the caller's
+//!   and helper 0's), as `rayon::join` does;
+//! - [`HelperThreads::for_each_index`] calls a closure for every index
+//!   `0..n`, the caller and every helper taking the next index in turn until
+//!   none is left, so uneven items balance themselves.
+//!
+//! ```
+//! use std::sync::atomic::{AtomicU64, Ordering};
+//! use waymaker_threads::HelperThreads;
+//!
+//! let threads = HelperThreads::new(1, "example", || {}).unwrap();
+//! let (a, b) = threads.join(|| 1 + 1, || 2 + 2);
+//! assert_eq!((a, b), (2, 4));
+//!
+//! let sum = AtomicU64::new(0);
+//! threads.for_each_index(100, |i| {
+//!     sum.fetch_add(i as u64, Ordering::Relaxed);
+//! });
+//! assert_eq!(sum.into_inner(), 4950);
+//! ```
+
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+/// A job handed to a helper, its lifetime erased (see [`HelperThreads::join`]).
+type Job = Box<dyn FnOnce() + Send + 'static>;
+
+/// How long a side spins for the other before it sleeps.
+const SPIN: Duration = Duration::from_micros(200);
+
+const IDLE: u8 = 0;
+const QUEUED: u8 = 1;
+const DONE: u8 = 2;
+const PANICKED: u8 = 3;
+const SHUTDOWN: u8 = 4;
+
+/// The hand-over slot between the caller and one helper.
+struct Slot {
+    state: AtomicU8,
+    job: Mutex<Option<Job>>,
+    wake: Condvar,
+    /// Guards the condition variable's sleeps (the state itself is atomic).
+    sleep: Mutex<()>,
+}
+
+impl Slot {
+    fn set(&self, state: u8) {
+        self.state.store(state, Ordering::Release);
+        let _guard = self.sleep.lock().unwrap_or_else(|e| e.into_inner());
+        self.wake.notify_all();
+    }
+
+    /// Waits until `done(state)`, spinning for [`SPIN`] first.
+    fn wait(&self, done: impl Fn(u8) -> bool) -> u8 {
+        let start = Instant::now();
+        loop {
+            let s = self.state.load(Ordering::Acquire);
+            if done(s) {
+                return s;
+            }
+            if start.elapsed() < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            let guard = self.sleep.lock().unwrap_or_else(|e| e.into_inner());
+            let s = self.state.load(Ordering::Acquire);
+            if done(s) {
+                return s;
+            }
+            drop(
+                self.wake
+                    .wait_timeout(guard, Duration::from_millis(1))
+                    .unwrap_or_else(|e| e.into_inner()),
+            );
+        }
+    }
+
+    /// Queues `job` for the helper; the returned guard waits for it.
+    fn submit<'a>(&'a self, job: Box<dyn FnOnce() + Send + '_>) -> Pending<'a> {
+        // SAFETY: the job may borrow from the caller's stack frame. Every
+        // caller keeps the returned `Pending` in that frame, and `Pending`
+        // waits for the helper to finish the job when it is finished or
+        // dropped (on unwinding too), so no borrow outlives its owner.
+        let job: Job = unsafe { std::mem::transmute(job) };
+        *self.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(job);
+        self.set(QUEUED);
+        Pending(self)
+    }
+}
+
+/// A queued job: waits for the helper to finish it when finished or dropped.
+struct Pending<'a>(&'a Slot);
+
+impl Pending<'_> {
+    /// Waits for the job; true if it panicked.
+    fn finish(self) -> bool {
+        let state = self.0.wait(|s| s == DONE || s == PANICKED);
+        self.0.state.store(IDLE, Ordering::Release);
+        std::mem::forget(self);
+        state == PANICKED
+    }
+}
+
+impl Drop for Pending<'_> {
+    fn drop(&mut self) {
+        self.0.wait(|s| s == DONE || s == PANICKED);
+        self.0.state.store(IDLE, Ordering::Release);
+    }
+}
+
+/// One helper thread and its slot.
+struct Helper {
+    slot: Arc<Slot>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Helper {
+    fn start(name: String, on_start: Arc<dyn Fn() + Send + Sync>) -> std::io::Result<Self> {
+        let slot = Arc::new(Slot {
+            state: AtomicU8::new(IDLE),
+            job: Mutex::new(None),
+            wake: Condvar::new(),
+            sleep: Mutex::new(()),
+        });
+        let helper_slot = Arc::clone(&slot);
+        let thread = thread::Builder::new().name(name).spawn(move || {
+            on_start();
+            loop {
+                let state = helper_slot.wait(|s| s == QUEUED || s == SHUTDOWN);
+                if state == SHUTDOWN {
+                    return;
+                }
+                let job = helper_slot
+                    .job
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .take();
+                let outcome = match job {
+                    Some(job) => panic::catch_unwind(AssertUnwindSafe(job)),
+                    None => Ok(()),
+                };
+                helper_slot.set(if outcome.is_ok() { DONE } else { PANICKED });
+            }
+        })?;
+        Ok(Self {
+            slot,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for Helper {
+    fn drop(&mut self) {
+        self.slot.set(SHUTDOWN);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+/// A fixed set of long-lived helper threads; the calling thread works beside
+/// them (see the [crate] documentation).
+///
+/// Calls from one `HelperThreads` must not overlap: it is `Sync` so that it
+/// can be shared, but a second call while one is running would queue a job
+/// on a busy helper. Each user keeps its own.
+pub struct HelperThreads {
+    helpers: Vec<Helper>,
+}
+
+impl std::fmt::Debug for HelperThreads {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HelperThreads")
+            .field("helpers", &self.helpers.len())
+            .finish()
+    }
+}
+
+impl HelperThreads {
+    /// Starts `count` helper threads named `name-0`, `name-1`, …, each
+    /// calling `on_start` once before it takes work (e.g. to set a
+    /// library's per-thread settings). `count = 0` gives no threads: every
+    /// call then runs all its work on the caller.
+    pub fn new(
+        count: usize,
+        name: &str,
+        on_start: impl Fn() + Send + Sync + 'static,
+    ) -> std::io::Result<Self> {
+        let on_start: Arc<dyn Fn() + Send + Sync> = Arc::new(on_start);
+        let helpers = (0..count)
+            .map(|i| Helper::start(format!("{name}-{i}"), Arc::clone(&on_start)))
+            .collect::<std::io::Result<Vec<_>>>()?;
+        Ok(Self { helpers })
+    }
+
+    /// The number of helper threads (the caller not counted).
+    pub fn len(&self) -> usize {
+        self.helpers.len()
+    }
+
+    /// True without helper threads.
+    pub fn is_empty(&self) -> bool {
+        self.helpers.is_empty()
+    }
+
+    /// Runs `here` on the calling thread and `there` on helper 0 at the same
+    /// time (both on the caller, one after the other, without helpers), and
+    /// returns both results once both are done.
+    ///
+    /// # Panics
+    /// If either side panics (after both have finished).
+    pub fn join<A, B, RA, RB>(&self, here: A, there: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA,
+        B: FnOnce() -> RB + Send,
+        RB: Send,
+    {
+        let Some(helper) = self.helpers.first() else {
+            return (here(), there());
+        };
+        let mut result: Option<RB> = None;
+        let out = &mut result;
+        let pending = helper.slot.submit(Box::new(move || *out = Some(there())));
+        let mine = here();
+        if pending.finish() {
+            panic!("a helper thread panicked");
+        }
+        let theirs = result.expect("the helper ran its job");
+        (mine, theirs)
+    }
+
+    /// Calls `f(i)` once for every `i` in `0..n`, on the caller and every
+    /// helper at the same time, each taking the next index until none is
+    /// left; returns when all calls are done. With `n <= 1` or no helpers
+    /// everything runs on the caller.
+    ///
+    /// # Panics
+    /// If a call panics (after every thread has stopped taking indices).
+    pub fn for_each_index<F>(&self, n: usize, f: F)
+    where
+        F: Fn(usize) + Sync,
+    {
+        let helpers = self.helpers.len().min(n.saturating_sub(1));
+        if helpers == 0 {
+            (0..n).for_each(f);
+            return;
+        }
+        let next = AtomicUsize::new(0);
+        let work = || loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
+                return;
+            }
+            f(i);
+        };
+        let work = &work;
+        let pending: Vec<Pending<'_>> = self.helpers[..helpers]
+            .iter()
+            .map(|h| h.slot.submit(Box::new(work)))
+            .collect();
+        // A panic here stops the caller taking indices; `pending`'s drop
+        // then waits for the helpers before the borrows above go away.
+        work();
+        let panicked = pending
+            .into_iter()
+            .map(Pending::finish)
+            .fold(false, |any, p| any | p);
+        if panicked {
+            panic!("a helper thread panicked");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicBool;
+
+    #[test]
+    fn join_runs_both_sides_and_returns_their_results() {
+        let threads = HelperThreads::new(1, "test-join", || {}).unwrap();
+        let mut left = vec![0u64; 1000];
+        let mut right = vec![0u64; 1000];
+        for round in 0..200u64 {
+            let (a, b) = threads.join(
+                || {
+                    left.iter_mut().for_each(|x| *x += round);
+                    left[0]
+                },
+                || {
+                    right.iter_mut().for_each(|x| *x += 2 * round);
+                    thread::current().name().map(str::to_owned)
+                },
+            );
+            assert_eq!(a, (0..=round).sum::<u64>());
+            assert_eq!(b.as_deref(), Some("test-join-0"));
+        }
+        assert!(right.iter().all(|&x| x == 2 * (0..200u64).sum::<u64>()));
+    }
+
+    #[test]
+    fn on_start_runs_on_every_helper() {
+        let started = Arc::new(AtomicUsize::new(0));
+        let counter = Arc::clone(&started);
+        let threads = HelperThreads::new(3, "test-start", move || {
+            counter.fetch_add(1, Ordering::SeqCst);
+        })
+        .unwrap();
+        // Every helper has started once it has run a job.
+        threads.for_each_index(64, |_| thread::sleep(Duration::from_micros(100)));
+        drop(threads);
+        assert_eq!(started.load(Ordering::SeqCst), 3);
+    }
+
+    #[test]
+    fn without_helpers_everything_runs_on_the_caller() {
+        let threads = HelperThreads::new(0, "test-none", || {}).unwrap();
+        assert!(threads.is_empty());
+        let me = thread::current().id();
+        assert_eq!(threads.join(|| 1, || thread::current().id()), (1, me));
+        let calls = Mutex::new(Vec::new());
+        threads.for_each_index(5, |i| {
+            assert_eq!(thread::current().id(), me);
+            calls.lock().unwrap().push(i);
+        });
+        assert_eq!(calls.into_inner().unwrap(), vec![0, 1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn for_each_index_visits_every_index_once_and_uses_the_helpers() {
+        let threads = HelperThreads::new(2, "test-each", || {}).unwrap();
+        for n in [0, 1, 2, 3, 17, 200] {
+            let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            let names = Mutex::new(std::collections::BTreeSet::new());
+            threads.for_each_index(n, |i| {
+                seen[i].fetch_add(1, Ordering::SeqCst);
+                thread::sleep(Duration::from_micros(200));
+                let name = thread::current().name().unwrap_or("caller").to_owned();
+                names.lock().unwrap().insert(name);
+            });
+            assert!(
+                seen.iter().all(|c| c.load(Ordering::SeqCst) == 1),
+                "n = {n}"
+            );
+            if n >= 17 {
+                assert!(names.lock().unwrap().len() >= 2, "n = {n}: {names:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_panic_on_either_side_is_reported_after_both_finish() {
+        let threads = HelperThreads::new(1, "test-panic", || {}).unwrap();
+        let finished = AtomicBool::new(false);
+        let caught = panic::catch_unwind(AssertUnwindSafe(|| {
+            threads.join(
+                || panic!("here"),
+                || {
+                    thread::sleep(Duration::from_millis(20));
+                    finished.store(true, Ordering::SeqCst);
+                },
+            )
+        }));
+        assert!(caught.is_err());
+        assert!(
+            finished.load(Ordering::SeqCst),
+            "the helper's side finished first"
+        );
+        let caught =
+            panic::catch_unwind(AssertUnwindSafe(|| threads.join(|| (), || panic!("there"))));
+        assert!(caught.is_err());
+        let caught = panic::catch_unwind(AssertUnwindSafe(|| {
+            threads.for_each_index(10, |i| {
+                if i == 9 {
+                    panic!("item {i}");
+                }
+            })
+        }));
+        assert!(caught.is_err());
+        // The helper still works afterwards.
+        assert_eq!(threads.join(|| 1, || 2), (1, 2));
+    }
+}
