@@ -92,6 +92,25 @@ impl Error {
         }
     }
 
+    /// The same error, a [`Error::Config`] whose field is read as one of
+    /// the table `table` (`horizon` becomes `task.horizon`): a plugin's
+    /// config knows its own fields, not the table it was written in.
+    ///
+    /// ```
+    /// let e = waymaker::Error::config("<config>", "horizon", "expected >= 1").in_table("task");
+    /// assert_eq!(e.to_string(), "<config>: task.horizon: expected >= 1");
+    /// ```
+    pub fn in_table(self, table: &str) -> Self {
+        match self {
+            Error::Config {
+                file,
+                field,
+                message,
+            } => Error::config(file, format!("{table}.{field}"), message),
+            other => other,
+        }
+    }
+
     /// The same error, a [`Error::Config`] re-labelled as coming from
     /// `file` (validation runs on parsed values and knows only the field).
     pub fn in_file(self, file: &str) -> Self {

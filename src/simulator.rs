@@ -101,4 +101,11 @@ pub trait Simulator: Send {
 pub trait TaskConfig: std::fmt::Debug + Send + Sync {
     /// Builds the simulator.
     fn build(&self) -> Result<Box<dyn Simulator>>;
+    /// Checks the parameters without building the simulator; errors name
+    /// the field within `[task]` (e.g. `horizon`). Experiment configs call
+    /// it when they read a file, so that the error names the file too. The
+    /// default checks nothing (`build`'s own errors still apply).
+    fn validate(&self) -> Result<()> {
+        Ok(())
+    }
 }

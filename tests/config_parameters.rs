@@ -146,3 +146,25 @@ fn the_discount_is_written_once_in_env() {
         .unwrap();
     assert_eq!(resolved.matches("gamma").count(), 1, "{resolved}");
 }
+
+#[test]
+fn a_bad_task_parameter_names_the_file_and_the_task_field() {
+    // The task is checked when the file is read, not only when it is
+    // built, so the error names the file, the table and the field.
+    let text = preset_text("pusher-4obs-mp-sac").replace(
+        "type = \"pusher-4obs\"",
+        "type = \"pusher-4obs\"\nhorizon = 0",
+    );
+    let err = ExperimentConfig::from_toml_str(&text, "edited.toml").unwrap_err();
+    assert!(matches!(err, Error::Config { .. }), "{err}");
+    assert_eq!(err.to_string(), "edited.toml: task.horizon: expected >= 1");
+    let text = preset_text("reacher-4obs-sac").replace(
+        "type = \"reacher-4obs\"",
+        "type = \"reacher-4obs\"\nsuccess_threshold = -1.0",
+    );
+    let err = config_error(&text);
+    assert!(
+        err.starts_with("edited.toml: task.success_threshold"),
+        "{err}"
+    );
+}

@@ -85,6 +85,9 @@ impl AugmentedEnv {
                     &self.settings.planning_budget,
                     &mut self.planner_rng,
                 );
+                // A planner may try the straight line itself (as the
+                // interpolate_first wrapper does); its stats say so.
+                query.straight_line = outcome.stats.straight_line;
                 match (outcome.status, outcome.path) {
                     (PlannerStatus::ExactSolution, Some(path)) => path,
                     (PlannerStatus::ExactSolution, None) => return Err(PlannerStatus::NoSolution),

@@ -548,3 +548,23 @@ fn an_adjusted_target_costs_the_configured_penalty_and_nothing_else_changes() {
     let err = bad.validate().unwrap_err().to_string();
     assert!(err.contains("env.adjusted_target_penalty"), "{err}");
 }
+
+#[test]
+fn a_planner_that_takes_the_straight_line_itself_is_counted_as_straight_line() {
+    // With the environment's own straight-line check off, the planner's
+    // stats say whether it took the straight line.
+    let settings = AugmentedEnvSettings {
+        interpolate_first: false,
+        ..AugmentedEnvSettings::default()
+    };
+    let mut env = env_with(
+        sim_at([-0.8, 0.0]),
+        Box::new(StraightLinePlanner),
+        Box::new(NormThreshold { eta: 0.1 }),
+        settings,
+    );
+    env.reset(1);
+    let s = env.step(&[0.1, 0.1]).unwrap();
+    assert!(s.info.planned && s.info.straight_line, "{:?}", s.info);
+    assert_eq!(env.counters().straight_line_actions, 1);
+}

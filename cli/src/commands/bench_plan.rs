@@ -24,7 +24,7 @@ pub struct Args {
 /// Runs the benchmark and prints JSON lines.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let planners: Vec<String> = if args.planner.is_empty() {
-        waymaker_planners::bench::PLANNER_NAMES
+        waymaker_bench::plan::PLANNER_NAMES
             .iter()
             .map(|s| s.to_string())
             .collect()
@@ -33,7 +33,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     for scene in &args.scene {
         for planner in &planners {
-            let report = waymaker_planners::bench::plan_benchmark(scene, planner, args.seed)?;
+            let report = waymaker_bench::plan::plan_benchmark(scene, planner, args.seed)?;
             println!("{}", serde_json::to_string(&report)?);
         }
     }

@@ -3,7 +3,7 @@
 //! `device`, plus the median, the FLOP counts, the thread count and the
 //! in-process naive autograd reference).
 
-use waymaker_sac::bench::{sac_benchmark, BenchOptions};
+use waymaker_bench::sac::{sac_benchmark, BenchOptions};
 use waymaker_sac::DeviceChoice;
 
 /// Measures SAC gradient updates per second (obs 20, action 4 by default).

@@ -17,7 +17,7 @@ pub struct Args {
 
 /// Runs the benchmark and prints its JSON line.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let report = waymaker_rapier::bench::sim_benchmark(&args.task, args.steps, args.seed)?;
+    let report = waymaker_bench::sim::sim_benchmark(&args.task, args.steps, args.seed)?;
     println!("{}", report.json_line());
     Ok(())
 }

@@ -34,9 +34,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.dense
         );
     }
-    let report = waymaker_timing::bench::topp_benchmark_with(
+    let report = waymaker_bench::topp::topp_benchmark_with(
         &args.paths,
-        &waymaker_timing::bench::ToppBenchOptions {
+        &waymaker_bench::topp::ToppBenchOptions {
             grid_points: args.grid,
             refine_factor: args.refine_factor,
             repeats: args.repeats.max(1),

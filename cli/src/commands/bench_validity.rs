@@ -17,7 +17,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Timed passes over the same states; each figure is the median pass.
-    #[arg(long, default_value_t = waymaker_robot::bench::DEFAULT_PASSES)]
+    #[arg(long, default_value_t = waymaker_bench::validity::DEFAULT_PASSES)]
     pub passes: usize,
 }
 
@@ -29,7 +29,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.passes == 0 {
         return super::usage("--passes must be at least 1");
     }
-    let result = waymaker_robot::bench::validity_benchmark(
+    let result = waymaker_bench::validity::validity_benchmark(
         &args.scene,
         args.states,
         args.seed,

@@ -27,12 +27,8 @@ pub struct Args {
 
 /// Plans, writes the path file, prints a summary.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let file = waymaker_planners::bench::plan_scene(
-        &args.scene,
-        &args.planner,
-        args.seed,
-        !args.no_simplify,
-    )?;
+    let file =
+        waymaker_bench::plan::plan_scene(&args.scene, &args.planner, args.seed, !args.no_simplify)?;
     file.to_json_file(&args.output)?;
     let solved = file.paths.iter().filter(|p| p.states.is_some()).count();
     println!(

@@ -125,6 +125,7 @@ impl EnvTables<'_> {
     /// Checks values that types cannot express; errors name the field.
     pub fn validate(&self) -> Result<()> {
         let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
+        self.task.validate().map_err(|e| e.in_table("task"))?;
         self.env.validate()?;
         self.action_mapping.validate()?;
         if self.router.build(self.action_mapping)?.may_plan() {

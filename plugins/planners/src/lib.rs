@@ -10,7 +10,9 @@
 //! - [`InterpolateFirst`]: the straight line first, `type = "interpolate_first"`.
 //! - [`Simplified`] / [`PathSimplifier`]: OMPL-style shortcutting, vertex
 //!   reduction and corner cutting, `type = "simplified"`.
-//! - [`bench`]: the planner benchmark on the shared scene files.
+//!
+//! The planner benchmark on the shared scene files (`waymaker bench plan`)
+//! and the solver of `waymaker plan` are in the `waymaker-bench` crate.
 //!
 //! ```
 //! use std::sync::Arc;
@@ -30,7 +32,6 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod bench;
 pub mod budget;
 pub mod counting;
 mod extend;

@@ -473,6 +473,9 @@ impl TaskConfig for Reacher4Obs {
     fn build(&self) -> Result<Box<dyn Simulator>> {
         Ok(Box::new(PlanarTask::new(self.spec()?)?))
     }
+    fn validate(&self) -> Result<()> {
+        self.spec().map(drop)
+    }
 }
 
 #[typetag::serde(name = "pusher-2obs")]
@@ -480,12 +483,18 @@ impl TaskConfig for Pusher2Obs {
     fn build(&self) -> Result<Box<dyn Simulator>> {
         Ok(Box::new(PlanarTask::new(self.spec()?)?))
     }
+    fn validate(&self) -> Result<()> {
+        self.spec().map(drop)
+    }
 }
 
 #[typetag::serde(name = "pusher-4obs")]
 impl TaskConfig for Pusher4Obs {
     fn build(&self) -> Result<Box<dyn Simulator>> {
         Ok(Box::new(PlanarTask::new(self.spec()?)?))
+    }
+    fn validate(&self) -> Result<()> {
+        self.spec().map(drop)
     }
 }
 

@@ -3,8 +3,9 @@
 //! The paper's planar tasks (section IV) simulated in rapier2d: the
 //! 4-obstacle Reacher (`reacher-4obs`) and the 2- and 4-obstacle Pusher
 //! (`pusher-2obs`, `pusher-4obs`), with the arm of the shipped URDF under
-//! joint-position control, rendering of episodes to SVG/PNG and a speed
-//! benchmark.
+//! joint-position control and rendering of episodes to SVG/PNG. The
+//! simulation speed benchmark (`waymaker bench sim`) is in the
+//! `waymaker-bench` crate.
 //!
 //! ```
 //! use waymaker::Simulator;
@@ -17,7 +18,6 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod bench;
 pub mod config;
 pub mod geometry;
 pub mod render;

@@ -5,8 +5,10 @@
 //! - [`scene`]: the shared planning-scene format (planar capsule arm,
 //!   rectangle obstacles, queries) and [`path_file`]: planners' solutions;
 //! - [`checker`]: the fast exact validity checker of a planar capsule arm
-//!   ([`checker::PlanarArmChecker`]), built from a scene or a robot model;
-//! - [`bench`](mod@bench): the validity-check benchmark (`waymaker bench validity`).
+//!   ([`checker::PlanarArmChecker`]), built from a scene or a robot model.
+//!
+//! The validity-check benchmark (`waymaker bench validity`) is in the
+//! `waymaker-bench` crate.
 //!
 //! ```
 //! use waymaker::{MotionValidator, StateValidityChecker};
@@ -21,7 +23,6 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod bench;
 pub mod checker;
 pub mod geometry;
 pub mod model;

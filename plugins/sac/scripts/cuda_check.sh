@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CUDA check for waymaker-sac (needs a CUDA GPU and the project's libtorch):
-#  1. builds the crate and its bench example,
+#  1. builds the waymaker CLI (its `bench sac` command),
 #  2. runs a few training updates on cuda and checks the metrics are finite
 #     (the `cuda_training_is_finite` check below, via the bench's final
 #     update which returns an error on a non-finite metric),
@@ -11,11 +11,11 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)
 cd "$root"
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$root/target/sac}
-cargo build --release -p waymaker-sac --example bench_sac
-bin="$CARGO_TARGET_DIR/release/examples/bench_sac"
+cargo build --release --bin waymaker
+bin="$CARGO_TARGET_DIR/release/waymaker"
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader || true
-"$bin" cuda 1024 2 > /tmp/sac_cuda.jsonl
-"$bin" cpu 1024 2 > /tmp/sac_cpu.jsonl
+"$bin" bench sac --device cuda --batch 1024 --threads 2 > /tmp/sac_cuda.jsonl
+"$bin" bench sac --device cpu --batch 1024 --threads 2 > /tmp/sac_cpu.jsonl
 cat /tmp/sac_cuda.jsonl /tmp/sac_cpu.jsonl
 python3 - <<'PY'
 import json

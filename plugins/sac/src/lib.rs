@@ -47,7 +47,6 @@
 #![warn(missing_docs)]
 
 mod adam;
-pub mod bench;
 pub mod checkpoint;
 mod config;
 mod networks;
@@ -57,5 +56,6 @@ mod sac;
 pub mod squashed_gaussian;
 
 pub use config::{DeviceChoice, SacConfig};
+pub use networks::flops_per_update;
 pub use replay_buffer::ReplayBuffer;
 pub use sac::{Sac, SacCounters};

@@ -261,3 +261,49 @@ pub(crate) fn input_gradient(
 pub(crate) fn forward_flops(dims: &[usize], copies: usize, rows: usize) -> f64 {
     2.0 * (copies * rows) as f64 * dims.windows(2).map(|w| (w[0] * w[1]) as f64).sum::<f64>()
 }
+
+/// Matmul FLOPs (2 per multiply-add) of one update of [`crate::Sac`] with
+/// these dimensions (the same `hidden` widths for the actor and the
+/// critics) and minibatch size `B = batch`, and of a
+/// Stable-Baselines3-style update for comparison: `(this, sb3)`.
+///
+/// This implementation runs the actor forward on `2B` rows (`s` and `s'`),
+/// the target critics on `B`, the twin critics on `2B` (`(s, a)` and
+/// `(s, a~)`), critic weight gradients on `B` rows and input gradients on
+/// `B` rows per critic plus `B` rows in all for the actor loss (each
+/// `(s, a~)` row goes back through its smaller critic only), actor weight
+/// and input gradients on `B`. The SB3-style update runs the same forwards
+/// and full weight and input gradients through both critics for the actor
+/// loss too.
+///
+/// ```
+/// // Obs 20, action 4, 256x256, batch 256: about 0.66 GFLOP for SB3.
+/// let (ours, sb3) = waymaker_sac::flops_per_update(20, 4, &[256, 256], 256);
+/// assert!((sb3 / 1e9 - 0.66).abs() < 0.01 && ours < 0.9 * sb3);
+/// ```
+pub fn flops_per_update(
+    obs_dim: usize,
+    action_dim: usize,
+    hidden: &[usize],
+    batch: usize,
+) -> (f64, f64) {
+    let a = actor_dims(obs_dim, action_dim, hidden);
+    let c = critic_dims(obs_dim, action_dim, hidden);
+    let actor = forward_flops(&a, 1, batch);
+    let critics = forward_flops(&c, 2, batch);
+    // Input gradient of a layer stack, skipping the first layer's (not needed).
+    let input_grad = |dims: &[usize], copies: usize| forward_flops(&dims[1..], copies, batch);
+    let ours = 2.0 * actor // forward s, s'
+        + critics // target
+        + 2.0 * critics // (s, a) and (s, a~)
+        + critics // critic weight gradients
+        + input_grad(&c, 2) // critic input gradients, (s, a) rows
+        + input_grad(&c, 1) // and (s, a~) rows, through the smaller critic
+        + 2.0 * batch as f64 * (action_dim * c[1]) as f64 // d a~ through layer 1
+        + actor // actor weight gradients
+        + input_grad(&a, 1); // actor input gradients
+                             // SB3: the same forwards, full weight and input gradients through the
+                             // critics for the actor loss too.
+    let sb3 = 3.0 * actor + 6.0 * critics + input_grad(&c, 2) + input_grad(&a, 1);
+    (ours, sb3)
+}

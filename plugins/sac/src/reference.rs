@@ -2,7 +2,7 @@
 //! the way Stable-Baselines3 or CleanRL would write it: one MLP call per
 //! critic, autograd for every gradient, a per-tensor Adam loop. It is the
 //! oracle the hand-written gradients are tested against and the in-process
-//! baseline of [`crate::bench`].
+//! baseline of `waymaker bench sac` (the `waymaker-bench` crate).
 
 use tch::{Kind, Tensor};
 

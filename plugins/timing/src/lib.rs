@@ -13,8 +13,10 @@
 //! - [`trapezoidal`]: closed-form bang-coast-bang timing of straight
 //!   segments;
 //! - [`parameterizers`]: the three as [`waymaker::TimeParameterizer`]s,
-//!   selectable in TOML by `type = "topp" | "jerk_limited" | "trapezoidal"`;
-//! - [`bench`](mod@bench): the `topp_paths.json` benchmark.
+//!   selectable in TOML by `type = "topp" | "jerk_limited" | "trapezoidal"`.
+//!
+//! The `topp_paths.json` benchmark (`waymaker bench topp`) is in the
+//! `waymaker-bench` crate.
 //!
 //! ## Paths
 //!
@@ -37,7 +39,6 @@
 //! fine-grid duration is an upper bound of the continuous optimum.
 #![warn(missing_docs)]
 
-pub mod bench;
 pub mod curve;
 pub mod jerk;
 pub mod parameterizers;

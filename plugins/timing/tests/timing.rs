@@ -512,49 +512,6 @@ fn configs_select_by_type_with_defaults_and_reject_unknown_fields() {
 }
 
 #[test]
-fn benchmark_reports_the_readme_keys() {
-    let dir = tempfile_dir();
-    let file = dir.join("topp_paths.json");
-    let json = serde_json::json!({
-        "vel_limit": [1.0, 1.0, 1.0, 1.0], "acc_limit": [2.0, 2.0, 2.0, 2.0],
-        "path_param": "cubic spline (not-a-knot)",
-        "paths": [bench_like_path(), bench_like_path()[1..].to_vec(), bench_like_path()[..3].to_vec()]
-    });
-    std::fs::write(&file, json.to_string()).unwrap();
-    let report = waymaker_timing::bench::topp_benchmark(&file, 60).unwrap();
-    let v = serde_json::to_value(&report).unwrap();
-    for key in ["paths", "duration_s_median", "compute_s_median"] {
-        assert!(v.get(key).is_some(), "{key}");
-    }
-    for p in v["paths"].as_array().unwrap() {
-        for key in [
-            "index",
-            "duration_s",
-            "compute_s",
-            "max_vel_ratio",
-            "max_acc_ratio",
-        ] {
-            assert!(p.get(key).is_some(), "{key}");
-        }
-        assert!(p["max_vel_ratio"].as_f64().unwrap() <= 1.0 + TOL);
-        assert!(p["max_acc_ratio"].as_f64().unwrap() <= 1.0 + TOL);
-    }
-    assert_eq!(report.paths.len(), 3);
-    let err = waymaker_timing::bench::topp_benchmark(&dir.join("missing.json"), 60).unwrap_err();
-    assert!(err.to_string().contains("missing.json"));
-    std::fs::write(&file, "{\"vel_limit\": [1.0]}").unwrap();
-    let err = waymaker_timing::bench::topp_benchmark(&file, 60).unwrap_err();
-    assert!(err.to_string().contains("topp_paths.json"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
-}
-
-fn tempfile_dir() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("waymaker-timing-test-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-#[test]
 fn topp_settings_reject_a_too_small_grid() {
     let c = PathCurve::not_a_knot(&bench_like_path()).unwrap();
     let s = ToppSettings {

@@ -1,6 +1,7 @@
 //! The TOPP benchmark on a `topp_paths.json` file (format in
-//! `docs/bench-formats.md`): each path is the not-a-knot cubic spline through
-//! its waypoints, timed under the file's limits.
+//! `docs/bench-formats.md`), `waymaker bench topp`: each path is the
+//! not-a-knot cubic spline through its waypoints, timed by
+//! [`waymaker_timing::topp`] under the file's limits.
 
 use std::path::Path;
 use std::time::Instant;
@@ -8,8 +9,10 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use waymaker::{Error, MotionLimits, Result};
 
-use crate::curve::PathCurve;
-use crate::topp::{self, ToppSettings};
+use waymaker_timing::topp::{self, ToppSettings};
+use waymaker_timing::{ContinuousTrajectory, PathCurve};
+
+use crate::stats::{max, median, min, upper_median};
 
 /// The input file.
 #[derive(Clone, Debug, Deserialize)]
@@ -192,16 +195,14 @@ pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<To
             cpu.push(thread_cpu_time() - cpu_start);
             last = Some(solved);
         }
-        cpu.sort_by(f64::total_cmp);
         let (timed, stats) = last.expect("at least one repeat");
         let (rv, ra) = timed.max_limit_ratios_dense(&limits, options.dense_samples_per_interval);
-        times.sort_by(f64::total_cmp);
         results.push(ToppPathResult {
             index,
-            duration_s: crate::timed::ContinuousTrajectory::duration(&timed),
-            compute_s: times[0],
-            compute_s_median_of_repeats: times[times.len() / 2],
-            compute_cpu_s: cpu[0],
+            duration_s: ContinuousTrajectory::duration(&timed),
+            compute_s: min(&times).expect("at least one repeat"),
+            compute_s_median_of_repeats: upper_median(&mut times).expect("at least one repeat"),
+            compute_cpu_s: min(&cpu).expect("at least one repeat"),
             max_vel_ratio: rv,
             max_acc_ratio: ra,
             iterations: stats.iterations,
@@ -211,29 +212,20 @@ pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<To
     }
     reference(&mut reference_cpu)
         .map_err(|e| Error::model(path.display().to_string(), "paths[0]", e.to_string()))?;
-    let median = |mut v: Vec<f64>| -> f64 {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n == 0 {
-            f64::NAN
-        } else if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        }
-    };
-    let reference_cpu_s = median(reference_cpu);
-    let compute_cpu_s_median = median(results.iter().map(|r| r.compute_cpu_s).collect());
+    // The median of no values (a file without paths) is NaN.
+    let median_or_nan = |mut v: Vec<f64>| median(&mut v).unwrap_or(f64::NAN);
+    let reference_cpu_s = median_or_nan(reference_cpu);
+    let compute_cpu_s_median = median_or_nan(results.iter().map(|r| r.compute_cpu_s).collect());
     Ok(ToppBenchReport {
         reference_cpu_s,
         compute_cpu_ratio_to_reference: compute_cpu_s_median / reference_cpu_s,
-        duration_s_median: median(results.iter().map(|r| r.duration_s).collect()),
-        compute_s_median: median(results.iter().map(|r| r.compute_s).collect()),
-        compute_s_max: results.iter().map(|r| r.compute_s).fold(0.0, f64::max),
+        duration_s_median: median_or_nan(results.iter().map(|r| r.duration_s).collect()),
+        compute_s_median: median_or_nan(results.iter().map(|r| r.compute_s).collect()),
+        compute_s_max: max(results.iter().map(|r| r.compute_s)),
         compute_cpu_s_median,
-        compute_cpu_s_max: results.iter().map(|r| r.compute_cpu_s).fold(0.0, f64::max),
-        max_vel_ratio: results.iter().map(|r| r.max_vel_ratio).fold(0.0, f64::max),
-        max_acc_ratio: results.iter().map(|r| r.max_acc_ratio).fold(0.0, f64::max),
+        compute_cpu_s_max: max(results.iter().map(|r| r.compute_cpu_s)),
+        max_vel_ratio: max(results.iter().map(|r| r.max_vel_ratio)),
+        max_acc_ratio: max(results.iter().map(|r| r.max_acc_ratio)),
         grid_points: options.grid_points,
         refine_factor: options.refine_factor,
         dense_samples_per_interval: options.dense_samples_per_interval,
@@ -242,8 +234,10 @@ pub fn topp_benchmark_with(path: &Path, options: &ToppBenchOptions) -> Result<To
     })
 }
 
-/// CPU time consumed by the calling thread (s).
-fn thread_cpu_time() -> f64 {
+/// CPU time consumed by the calling thread (s), NaN where the clock is not
+/// available: what a computation costs when other processes share the
+/// machine.
+pub fn thread_cpu_time() -> f64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,

@@ -5,27 +5,18 @@
 //! uniform in the range of the file's waypoints, seed 7), timed both as
 //! not-a-knot splines and as straight segments with stops at the corners.
 //!
-//! `cargo run --release -p waymaker-timing --example topp_tradeoff -- PATHS_JSON [RANDOM_PATHS[xWAYPOINTS]] [REPEATS] [N:F:SWEEPS:TOL ...]`
+//! `cargo run --release -p waymaker-bench --example topp_tradeoff -- PATHS_JSON [RANDOM_PATHS[xWAYPOINTS]] [REPEATS] [N:F:SWEEPS:TOL ...]`
 //!
 //! Prints one JSON object per (path set, setting).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use waymaker::MotionLimits;
-use waymaker_timing::bench::read_paths;
+use waymaker_bench::stats::median;
+use waymaker_bench::topp::{read_paths, thread_cpu_time};
 use waymaker_timing::timed::ContinuousTrajectory;
 use waymaker_timing::topp::{self, ToppSettings};
 use waymaker_timing::PathCurve;
-
-fn thread_cpu_time() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
 
 /// Field `i` of a `N:F:SWEEPS:TOL` setting, `default` where absent.
 fn field<T: std::str::FromStr>(
@@ -42,14 +33,9 @@ where
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+/// The median of a path set's figures (never empty).
+fn median_of(mut v: Vec<f64>) -> f64 {
+    median(&mut v).expect("a path set has paths")
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -173,14 +159,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     "refine_factor": s.refine_factor,
                     "refine_sweeps": s.refine_sweeps,
                     "tolerance": s.tolerance,
-                    "cpu_ms_median": median(cpu) * 1e3,
+                    "cpu_ms_median": median_of(cpu) * 1e3,
                     "cpu_ms_max": max_cpu * 1e3,
-                    "iterations_median": median(iters),
-                    "refine_sweeps_median": median(sweeps.clone()),
+                    "iterations_median": median_of(iters),
+                    "refine_sweeps_median": median_of(sweeps.clone()),
                     "refine_sweeps_max": sweeps.iter().copied().fold(0.0, f64::max),
-                    "duration_median": median(durations),
-                    "fine_duration_median": median(reference.clone()),
-                    "longer_than_fine_pct_median": median(ratio) * 100.0,
+                    "duration_median": median_of(durations),
+                    "fine_duration_median": median_of(reference.clone()),
+                    "longer_than_fine_pct_median": median_of(ratio) * 100.0,
                     "longer_than_fine_pct_max": max_ratio * 100.0,
                     "max_vel_ratio": rv,
                     "max_acc_ratio": ra,

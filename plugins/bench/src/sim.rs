@@ -1,5 +1,7 @@
-//! The simulator speed benchmark: env steps and physics substeps per second
-//! under random joint-target actions, one thread.
+//! The simulator speed benchmark, `waymaker bench sim`: env steps and
+//! physics substeps per second of a rapier task
+//! ([`waymaker_rapier::make_task`]) under random joint-target actions, one
+//! thread.
 
 use std::time::Instant;
 
@@ -7,7 +9,9 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use waymaker::{Result, SeededRng, Simulator};
 
-use crate::config::make_task;
+use waymaker_rapier::make_task;
+
+use crate::stats::upper_median;
 
 /// What [`sim_benchmark`] measures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,13 +83,14 @@ pub fn sim_benchmark(task: &str, n_steps: usize, seed: u64) -> Result<SimBenchma
         }
         rates.push(n_steps as f64 / start.elapsed().as_secs_f64());
     }
-    rates.sort_by(|a, b| a.total_cmp(b));
+    // Sorts the rates: the best is the last.
+    let median = upper_median(&mut rates).expect("three repeats");
     let best = rates[repeats - 1];
     let substeps = physics.substeps * physics.solver_iterations;
     Ok(SimBenchmarkReport {
         task: task.to_string(),
         env_steps_per_s: best,
-        env_steps_per_s_median: rates[repeats / 2],
+        env_steps_per_s_median: median,
         substeps_per_s: best * substeps as f64,
         substeps_per_env_step: substeps,
         pipeline_steps_per_env_step: physics.substeps,

@@ -1,8 +1,8 @@
-//! The planner benchmark on a planning scene (`docs/bench-formats.md`):
-//! solve every query of a scene file on one thread and report success
-//! rate, solve times, raw and simplified path lengths and validity checks
-//! per query; and the solver behind `waymaker plan`, which writes the path
-//! file of the same page.
+//! The planner benchmark on a planning scene (`docs/bench-formats.md`),
+//! `waymaker bench plan`: solve every query of a scene file on one thread
+//! and report success rate, solve times, raw and simplified path lengths
+//! and validity checks per query; and the solver behind `waymaker plan`
+//! ([`plan_scene`]), which writes the path file of the same page.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -17,10 +17,13 @@ use waymaker::{
 };
 use waymaker_robot::{PathEntry, PathFile, PlanningScene};
 
-use crate::counting::CountingChecker;
-use crate::prm::{LazyPrmConfig, Prm, PrmConfig};
-use crate::simplify::{PathSimplifier, SimplifierConfig};
-use crate::{InterpolateFirstConfig, RrtConnectConfig};
+use waymaker_planners::counting::CountingChecker;
+use waymaker_planners::{
+    InterpolateFirstConfig, LazyPrmConfig, PathSimplifier, Prm, PrmConfig, RrtConnectConfig,
+    SimplifierConfig,
+};
+
+use crate::stats::{median, p95};
 
 /// The planners the benchmark knows by name.
 pub const PLANNER_NAMES: [&str; 4] = ["rrt_connect", "prm", "lazy_prm", "interpolate_first"];
@@ -171,30 +174,6 @@ fn bench_planner(spec: &str) -> Result<(BenchPlanner, String)> {
         other => BenchPlanner::Other(named_planner_config(other)?.build()?),
     };
     Ok((planner, spec.to_string()))
-}
-
-/// Median of `v` (sorted in place); `None` when empty.
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
-}
-
-/// 95th percentile by nearest rank of `v` (sorted in place).
-fn p95(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let rank = ((0.95 * v.len() as f64).ceil() as usize).clamp(1, v.len());
-    Some(v[rank - 1])
 }
 
 /// One solved (or not) query.

@@ -1,6 +1,9 @@
-//! The validity-check benchmark on a planning scene (`docs/bench-formats.md`):
-//! `{"scene", "n_states", "ns_per_check", "valid_fraction"}` over uniform
-//! random states within the joint limits, one thread.
+//! The validity-check benchmark on a planning scene (`docs/bench-formats.md`),
+//! `waymaker bench validity`: `{"scene", "n_states", "ns_per_check",
+//! "valid_fraction"}` over uniform random states within the joint limits,
+//! one thread, for the scene's fast checker
+//! ([`waymaker_robot::PlanarArmChecker`]), its batched check, a plain
+//! reference checker and the general parry2d checker.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -10,8 +13,11 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use waymaker::{Result, SeededRng, StateValidityChecker};
 
-use crate::checker::PlanarArmChecker;
-use crate::scene::PlanningScene;
+use waymaker_robot::parry_checker::ParryChecker;
+use waymaker_robot::scene::{PlanarArm, PlanningScene};
+use waymaker_robot::PlanarArmChecker;
+
+use crate::stats::median_pass;
 
 /// States are drawn in blocks of this many, outside the timed region.
 const BLOCK: usize = 4096;
@@ -57,7 +63,7 @@ pub struct ValidityBenchmark {
     /// at once (the samples along a segment).
     pub batch_ns_per_check: f64,
     /// Mean ns per check of the general parry2d checker
-    /// ([`crate::parry_checker::ParryChecker`]) on the first states.
+    /// ([`ParryChecker`]) on the first states.
     pub parry_ns_per_check: f64,
 }
 
@@ -65,7 +71,7 @@ pub struct ValidityBenchmark {
 /// every link–obstacle and non-adjacent link pair, in order.
 struct PlainChecker {
     limits: waymaker::JointLimits,
-    arm: crate::scene::PlanarArm,
+    arm: PlanarArm,
     obstacles: Vec<([f64; 2], f64, f64, [f64; 2])>,
 }
 
@@ -89,7 +95,7 @@ impl StateValidityChecker for PlainChecker {
     }
 
     fn is_valid(&self, q: &[f64]) -> bool {
-        use crate::geometry::{segment_rect_dist2, segment_segment_dist2};
+        use waymaker_robot::geometry::{segment_rect_dist2, segment_segment_dist2};
         if !self.limits.contains(q) {
             return false;
         }
@@ -144,20 +150,6 @@ pub fn validity_benchmark(
     Ok(benchmark_scene(&scene, n_states, seed, passes))
 }
 
-/// The median and the smallest of `passes` (at least one) runs of `time`,
-/// which returns ns per state and the number of valid states (the same in
-/// every pass).
-fn median_pass(passes: usize, mut time: impl FnMut() -> (f64, usize)) -> (f64, f64, usize) {
-    let (mut times, mut valid) = (Vec::new(), 0);
-    for _ in 0..passes.max(1) {
-        let (ns, v) = time();
-        times.push(ns);
-        valid = v;
-    }
-    times.sort_by(f64::total_cmp);
-    (times[times.len() / 2], times[0], valid)
-}
-
 /// As [`validity_benchmark`] on a scene already loaded.
 pub fn benchmark_scene(
     scene: &PlanningScene,
@@ -179,8 +171,8 @@ pub fn benchmark_scene(
     let (reference_ns_per_check, _, reference_valid) =
         median_pass(passes, || time_checker(&plain, n_states, seed));
     debug_assert_eq!(reference_valid, valid);
-    let parry = crate::parry_checker::ParryChecker::from_scene(scene)
-        .expect("a validated scene builds the parry checker");
+    let parry =
+        ParryChecker::from_scene(scene).expect("a validated scene builds the parry checker");
     let (parry_ns_per_check, _) = time_checker(&parry, n_states.min(20_000), seed);
     ValidityBenchmark {
         scene: scene.name.clone(),

@@ -2,13 +2,13 @@
 //! arm of a scene file among `k` seeded random rotated squares, for each `k`
 //! given (default 4 16 64 256), one `bench validity` JSON line each.
 //!
-//! `cargo run --release -p waymaker-robot --example validity_scaling -- [SCENE] [K...]`
+//! `cargo run --release -p waymaker-bench --example validity_scaling -- [SCENE] [K...]`
 
 use std::path::PathBuf;
 
 use rand::{Rng, SeedableRng};
 use waymaker::SeededRng;
-use waymaker_robot::bench::benchmark_scene;
+use waymaker_bench::validity::benchmark_scene;
 use waymaker_robot::scene::{PlanningScene, RectObstacle};
 
 fn main() -> waymaker::Result<()> {

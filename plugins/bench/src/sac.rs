@@ -1,18 +1,15 @@
-//! `waymaker bench sac`: gradient updates per second.
+//! `waymaker bench sac`: gradient updates per second of
+//! [`waymaker_sac::Sac`].
 //!
 //! For each hidden size the agent is built with random parameters and a
 //! replay buffer of random transitions, warmed up, and timed over several
 //! repeats (best and median reported). The same update written naively with
-//! autograd ([`crate::reference::NaiveSac`]) is timed in the same process
-//! and interleaved with it, so that the speed-up holds on a noisy machine.
+//! autograd ([`waymaker_sac::reference::NaiveSac`]) is timed in the same
+//! process and interleaved with it, so that the speed-up holds on a noisy
+//! machine.
 //!
 //! `gflops_per_s` counts the matmul FLOPs this implementation performs per
-//! update (2 per multiply-add):
-//! actor forward on `2B` rows (`s` and `s'`), target critics on `B`, twin
-//! critics on `2B` (`(s, a)` and `(s, a~)`), critic weight gradients on `B`
-//! rows and input gradients on `B` rows per critic plus `B` rows in all for
-//! the actor loss (each `(s, a~)` row goes back through its smaller critic
-//! only), actor weight and input gradients on `B`.
+//! update, as [`waymaker_sac::flops_per_update`] counts them.
 
 use std::time::Instant;
 
@@ -21,9 +18,10 @@ use serde::{Deserialize, Serialize};
 
 use waymaker::{Agent, Result, SeededRng, Transition};
 
-use crate::networks::{actor_dims, critic_dims, forward_flops};
-use crate::reference::NaiveSac;
-use crate::{DeviceChoice, Sac, SacConfig};
+use waymaker_sac::reference::NaiveSac;
+use waymaker_sac::{flops_per_update, DeviceChoice, Sac, SacConfig};
+
+use crate::stats::{max, upper_median};
 
 /// What to measure.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -94,34 +92,6 @@ pub struct BenchResult {
     pub speedup_vs_reference: Option<f64>,
 }
 
-/// Matmul FLOPs of one update, this implementation and an SB3-style one.
-pub fn flops_per_update(
-    obs_dim: usize,
-    action_dim: usize,
-    hidden: &[usize],
-    batch: usize,
-) -> (f64, f64) {
-    let a = actor_dims(obs_dim, action_dim, hidden);
-    let c = critic_dims(obs_dim, action_dim, hidden);
-    let actor = forward_flops(&a, 1, batch);
-    let critics = forward_flops(&c, 2, batch);
-    // Input gradient of a layer stack, skipping the first layer's (not needed).
-    let input_grad = |dims: &[usize], copies: usize| forward_flops(&dims[1..], copies, batch);
-    let ours = 2.0 * actor // forward s, s'
-        + critics // target
-        + 2.0 * critics // (s, a) and (s, a~)
-        + critics // critic weight gradients
-        + input_grad(&c, 2) // critic input gradients, (s, a) rows
-        + input_grad(&c, 1) // and (s, a~) rows, through the smaller critic
-        + 2.0 * batch as f64 * (action_dim * c[1]) as f64 // d a~ through layer 1
-        + actor // actor weight gradients
-        + input_grad(&a, 1); // actor input gradients
-                             // SB3: the same forwards, full weight and input gradients through the
-                             // critics for the actor loss too.
-    let sb3 = 3.0 * actor + 6.0 * critics + input_grad(&c, 2) + input_grad(&a, 1);
-    (ours, sb3)
-}
-
 fn filled_agent(opts: &BenchOptions, hidden: &[usize]) -> Result<Sac> {
     let config = SacConfig {
         actor_hidden: hidden.to_vec(),
@@ -166,11 +136,6 @@ fn rate(seconds: f64, mut step: impl FnMut() -> Result<()>) -> Result<f64> {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
-
 /// Runs the benchmark; one result per hidden size.
 pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
     let mut results = Vec::new();
@@ -197,15 +162,15 @@ pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         }
         // the final update reads its metrics back: a check that it is finite
         sac.train_steps(1)?;
-        let best = ours.iter().cloned().fold(0.0, f64::max);
+        let best = max(ours.iter().copied());
         let (flops, sb3_flops) =
             flops_per_update(opts.obs_dim, opts.action_dim, hidden, opts.batch);
-        let reference = (!theirs.is_empty()).then(|| theirs.iter().cloned().fold(0.0, f64::max));
+        let reference = (!theirs.is_empty()).then(|| max(theirs.iter().copied()));
         results.push(BenchResult {
             hidden: hidden.clone(),
             batch: opts.batch,
             updates_per_s: best,
-            updates_per_s_median: median(ours.clone()),
+            updates_per_s_median: upper_median(&mut ours.clone()).expect("one repeat or more"),
             gflops_per_s: best * flops / 1e9,
             flops_per_update: flops,
             sb3_flops_per_update: sb3_flops,

@@ -1,7 +1,7 @@
 //! The benchmark runs and reports what `waymaker bench sac` prints (speed
 //! itself is shown by the benchmark command, not asserted here).
 
-use waymaker_sac::bench::{flops_per_update, sac_benchmark, BenchOptions};
+use waymaker_bench::sac::{sac_benchmark, BenchOptions};
 
 #[test]
 fn benchmark_reports_every_key() {
@@ -26,12 +26,4 @@ fn benchmark_reports_every_key() {
         }
     }
     assert_eq!(results[0].hidden, vec![16, 16]);
-}
-
-#[test]
-fn flop_counts_match_the_issue() {
-    // SB3-style update at 256x256, obs 20, action 4, batch 256: about 0.66 GFLOP.
-    let (ours, sb3) = flops_per_update(20, 4, &[256, 256], 256);
-    assert!((sb3 / 1e9 - 0.66).abs() < 0.01, "{sb3}");
-    assert!(ours < 0.9 * sb3);
 }
