@@ -19,9 +19,10 @@ use serde::{Deserialize, Serialize};
 use waymaker::error::require_positive;
 use waymaker::{Error, Result, Simulator, TaskConfig};
 
-use crate::geometry::{ArmGeometry, Obstacle, Region};
+use crate::geometry::{Obstacle, Region, MAX_JOINTS};
 use crate::task::{Objective, PlanarTask, PushReward, TaskSpec};
 use crate::world::PhysicsSettings;
+use waymaker_robot::PlanarArm;
 
 /// The two boxes that form the corridor in front of the arm (2-obstacle
 /// layout): the arm must reach through it or around them.
@@ -119,9 +120,19 @@ impl CommonTaskConfig {
         objective: Objective,
     ) -> Result<TaskSpec> {
         let arm = match &self.arm_urdf {
-            Some(p) => ArmGeometry::from_urdf_file(p)?,
-            None => ArmGeometry::planar_arm4(),
+            Some(p) => PlanarArm::from_urdf_file(p)?,
+            None => PlanarArm::planar_arm4(),
         };
+        if arm.dof() > MAX_JOINTS {
+            return Err(Error::config(
+                CONFIG_FILE,
+                "arm_urdf",
+                format!(
+                    "the arm has {} joints; the simulator supports at most {MAX_JOINTS}",
+                    arm.dof()
+                ),
+            ));
+        }
         let obstacles = self.obstacles.clone().unwrap_or_else(default_obstacles);
         for (k, o) in obstacles.iter().enumerate() {
             o.validate(CONFIG_FILE, &format!("obstacles[{k}]"))?;

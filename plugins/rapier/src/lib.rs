@@ -28,7 +28,7 @@ pub use config::{
     default_spec, make_task, Pusher2Obs, Pusher4Obs, PusherConfig, Reacher4Obs, ReacherConfig,
     TASK_NAMES,
 };
-pub use geometry::{ArmGeometry, Obstacle, Region};
+pub use geometry::{Obstacle, Region};
 pub use render::{EpisodeFrame, EpisodeRecorder};
 pub use task::{PlanarTask, PushReward, TaskSpec};
 pub use world::{ArmWorld, PhysicsSettings};

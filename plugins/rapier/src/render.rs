@@ -30,8 +30,9 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use waymaker::{EpisodeRenderer, Error, Result, Simulator};
 
-use crate::geometry::{ArmGeometry, Obstacle, Region};
+use crate::geometry::{Obstacle, Region};
 use crate::task::{Objective, PlanarTask, TaskSpec};
+use waymaker_robot::PlanarArm;
 
 /// The state drawn for one step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -84,7 +85,7 @@ impl EpisodeFrame {
 #[derive(Clone, Debug)]
 pub struct EpisodeRecorder {
     dof: usize,
-    arm: ArmGeometry,
+    arm: PlanarArm,
     obstacles: Vec<Obstacle>,
     target_region: Region,
     object_radius: Option<f64>,

@@ -43,8 +43,9 @@ use waymaker::{
 use waymaker_robot::checker::PlanarArmChecker;
 use waymaker_robot::scene::PlanningScene;
 
-use crate::geometry::{dist, point_segment_distance, ArmGeometry, Obstacle, Region, MAX_JOINTS};
+use crate::geometry::{dist, point_segment_distance, Obstacle, Region, MAX_JOINTS};
 use crate::world::{ArmWorld, ObjectSpec, PhysicsSettings};
+use waymaker_robot::PlanarArm;
 
 /// Which reward the pusher uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -135,7 +136,7 @@ pub struct TaskSpec {
     /// Task name (`"pusher-4obs"`).
     pub name: String,
     /// The arm.
-    pub arm: ArmGeometry,
+    pub arm: PlanarArm,
     /// Static obstacles.
     pub obstacles: Vec<Obstacle>,
     /// Region the goal (and the object) are sampled in.
@@ -174,7 +175,7 @@ impl TaskSpec {
     pub fn planning_scene(&self) -> PlanningScene {
         PlanningScene {
             name: self.name.clone(),
-            arm: self.arm.to_planar_arm(),
+            arm: self.arm.clone(),
             obstacles: self.obstacles.iter().map(Obstacle::to_rect).collect(),
             motion_resolution: 0.01,
             time_limit_s: 1.0,
@@ -193,7 +194,7 @@ impl TaskSpec {
     }
 
     fn checker(&self, margin: f64) -> Result<PlanarArmChecker> {
-        PlanarArmChecker::builder_for_arm(&self.arm.to_planar_arm())
+        PlanarArmChecker::builder_for_arm(&self.arm)
             .obstacles(self.obstacles.iter().map(Obstacle::to_rect))
             .safety_margin(margin)
             .build()
@@ -224,7 +225,7 @@ impl PlanarTask {
         let planner_checker = Arc::new(spec.checker(spec.planner_safety_margin)?);
         let contact_tolerant_checker = Arc::new(spec.checker(-spec.contact_tolerance)?);
         let initial_checker = spec.checker(spec.initial_clearance)?;
-        let limits = spec.arm.joint_limits.clone();
+        let limits = spec.arm.limits();
         let object = match spec.objective {
             Objective::Push { object_radius, .. } => Some((
                 ObjectSpec {
@@ -323,7 +324,7 @@ impl PlanarTask {
         for _ in 0..MAX_RESET_TRIES {
             for (i, qi) in q.iter_mut().enumerate() {
                 let noise = rng.random_range(-1.0..=1.0) * spec.initial_noise;
-                let (lo, hi) = spec.arm.joint_limits.bounds()[i];
+                let [lo, hi] = spec.arm.joint_limits[i];
                 *qi = (spec.initial_qpos[i] + noise).clamp(lo, hi);
             }
             if !self.initial_checker.is_valid(&q) {

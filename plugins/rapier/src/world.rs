@@ -23,9 +23,10 @@
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{ArmGeometry, Obstacle, MAX_JOINTS};
+use crate::geometry::{Obstacle, MAX_JOINTS};
 use waymaker::error::require_positive;
 use waymaker::{Error, Result};
+use waymaker_robot::PlanarArm;
 
 /// Physics settings of a task; the defaults are the tuned ones that the
 /// stability tests and the speed benchmark use.
@@ -169,7 +170,7 @@ impl ArmWorld {
     /// Builds the world with the arm at joint positions `q`, the object (if
     /// any) at `object_xy`.
     pub fn new(
-        arm: &ArmGeometry,
+        arm: &PlanarArm,
         obstacles: &[Obstacle],
         object: Option<(ObjectSpec, [f64; 2])>,
         settings: &PhysicsSettings,
@@ -227,7 +228,7 @@ impl ArmWorld {
                     .density(settings.link_density as f32)
                     .friction(settings.friction as f32);
             let (handle, _) = world.insert(body, collider);
-            let (lo, hi) = arm.joint_limits.bounds()[i];
+            let [lo, hi] = arm.joint_limits[i];
             let joint = RevoluteJointBuilder::new()
                 .local_anchor1(Vector::new(parent_length, 0.0))
                 .local_anchor2(Vector::ZERO)
@@ -264,7 +265,7 @@ impl ArmWorld {
             world.insert(body, collider).0
         });
 
-        let (lower, upper) = arm.joint_limits.bounds().iter().copied().unzip();
+        let (lower, upper) = arm.joint_limits.iter().map(|b| (b[0], b[1])).unzip();
         let mut out = Self {
             world,
             settings: settings.clone(),

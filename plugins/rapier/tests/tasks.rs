@@ -3,10 +3,11 @@
 use rand::{Rng, SeedableRng};
 use waymaker::{SeededRng, Simulator, StateValidityChecker, TaskConfig};
 use waymaker_rapier::config::{default_spec, Pusher4Obs, PusherConfig};
-use waymaker_rapier::geometry::{dist, ArmGeometry, Obstacle, Region};
+use waymaker_rapier::geometry::{dist, Obstacle, Region};
 use waymaker_rapier::world::{ArmWorld, ObjectSpec, PhysicsSettings};
 use waymaker_rapier::{make_task, PlanarTask, PushReward, TASK_NAMES};
 use waymaker_robot::checker::PlanarArmChecker;
+use waymaker_robot::PlanarArm;
 
 fn exact_checker(task: &PlanarTask, margin: f64) -> PlanarArmChecker {
     obstacle_checker(task, margin, true)
@@ -14,7 +15,7 @@ fn exact_checker(task: &PlanarTask, margin: f64) -> PlanarArmChecker {
 
 fn obstacle_checker(task: &PlanarTask, margin: f64, self_collision: bool) -> PlanarArmChecker {
     let spec = task.spec();
-    PlanarArmChecker::builder_for_arm(&spec.arm.to_planar_arm())
+    PlanarArmChecker::builder_for_arm(&spec.arm)
         .obstacles(spec.obstacles.iter().map(Obstacle::to_rect))
         .safety_margin(margin)
         .self_collision(self_collision)
@@ -274,7 +275,7 @@ fn a_fast_sweep_into_an_obstacle_is_stopped_at_its_surface() {
 
 #[test]
 fn pushing_moves_the_object() {
-    let arm = ArmGeometry::planar_arm4();
+    let arm = PlanarArm::planar_arm4();
     let settings = PhysicsSettings::default();
     let start = [0.30, 0.0, 0.0, 0.0];
     let object = [0.35, 0.0];

@@ -12,6 +12,10 @@ use crate::scene::{PlanarArm, PlanningScene, Query, RectObstacle};
 
 const TOL: f64 = 1e-9;
 
+/// The shipped URDF of the planar 4-link arm of the 2-D tasks
+/// (`assets/planar_arm4.urdf`, after MoPA-RL's 2-D pusher).
+pub const PLANAR_ARM4_URDF: &str = include_str!("../assets/planar_arm4.urdf");
+
 /// A robot model read as a planar serial arm of capsule links.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanarChain {
@@ -137,6 +141,71 @@ impl RobotModel {
     }
 }
 
+impl PlanarArm {
+    /// The arm of a robot model that is a planar capsule arm
+    /// ([`RobotModel::planar_chain`]) whose links share one radius (the
+    /// scene format's single `link_radius`); `file` names the source in
+    /// errors.
+    pub fn from_robot_model(model: &RobotModel, file: &str) -> Result<Self> {
+        let chain = model.planar_chain().map_err(|e| match e {
+            Error::InvalidInput(message) => Error::model(file, "<robot>", message),
+            other => other,
+        })?;
+        let radius = chain.links[0].radius;
+        if let Some(k) = chain
+            .links
+            .iter()
+            .position(|l| (l.radius - radius).abs() > TOL)
+        {
+            return Err(Error::model(
+                file,
+                format!("link {} collision", chain.link_names[k]),
+                format!(
+                    "capsule radius {} differs from the first link's {radius}; expected one radius for all links",
+                    chain.links[k].radius
+                ),
+            ));
+        }
+        let arm = PlanarArm {
+            base: chain.base,
+            link_lengths: chain.links.iter().map(|l| l.length).collect(),
+            link_radius: radius,
+            joint_limits: chain
+                .links
+                .iter()
+                .map(|l| [l.limits.0, l.limits.1])
+                .collect(),
+        };
+        arm.validate(file)?;
+        Ok(arm)
+    }
+
+    /// Reads a planar arm from URDF text; `file` names it in errors.
+    pub fn from_urdf_str(text: &str, file: &str) -> Result<Self> {
+        Self::from_robot_model(&RobotModel::from_urdf_str(text, file)?, file)
+    }
+
+    /// Reads a planar arm from a URDF file.
+    pub fn from_urdf_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_urdf_str(&text, &path.display().to_string())
+    }
+
+    /// The shipped planar 4-link arm ([`PLANAR_ARM4_URDF`]: links of 0.1 m,
+    /// capsule radius 0.01).
+    ///
+    /// ```
+    /// let arm = waymaker_robot::PlanarArm::planar_arm4();
+    /// assert_eq!(arm.dof(), 4);
+    /// assert_eq!(arm.link_radius, 0.01);
+    /// assert_eq!(arm.joint_limits[1], [-3.0, 3.0]);
+    /// ```
+    pub fn planar_arm4() -> Self {
+        Self::from_urdf_str(PLANAR_ARM4_URDF, "planar_arm4.urdf")
+            .expect("the shipped URDF is a planar arm")
+    }
+}
+
 impl PlanarArmChecker {
     /// A builder of the fast checker for a robot model that is a planar
     /// capsule arm ([`RobotModel::planar_chain`]); add obstacles, margin and
@@ -209,30 +278,9 @@ impl TaskScene {
         time_limit_s: f64,
         queries: Vec<Query>,
     ) -> Result<PlanningScene> {
-        let chain = self.robot.planar_chain()?;
-        let radius = chain.links[0].radius;
-        if let Some(k) = chain
-            .links
-            .iter()
-            .position(|l| (l.radius - radius).abs() > TOL)
-        {
-            return Err(Error::InvalidInput(format!(
-                "robot {}: link {} has radius {}, link 0 {radius}; the scene format has one link_radius",
-                self.robot.name, chain.link_names[k], chain.links[k].radius
-            )));
-        }
         let scene = PlanningScene {
             name: name.to_string(),
-            arm: PlanarArm {
-                base: chain.base,
-                link_lengths: chain.links.iter().map(|l| l.length).collect(),
-                link_radius: radius,
-                joint_limits: chain
-                    .links
-                    .iter()
-                    .map(|l| [l.limits.0, l.limits.1])
-                    .collect(),
-            },
+            arm: PlanarArm::from_robot_model(&self.robot, &self.robot.name)?,
             obstacles: self.static_obstacles.clone(),
             motion_resolution,
             time_limit_s,
@@ -240,5 +288,34 @@ impl TaskScene {
         };
         scene.validate(name)?;
         Ok(scene)
+    }
+}
+
+#[cfg(test)]
+mod planar_arm_tests {
+    use super::*;
+
+    #[test]
+    fn a_urdf_that_is_not_a_planar_arm_is_refused_naming_the_file() {
+        let err = PlanarArm::from_urdf_str("<robot name='x'><link name='a'/></robot>", "bad.urdf")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("bad.urdf"), "{err}");
+    }
+
+    #[test]
+    fn links_of_different_radii_are_refused() {
+        // Link 1's capsule (its visual and collision cylinders) made thicker.
+        let (head, tail) = PLANAR_ARM4_URDF
+            .split_once("<link name=\"link1\">")
+            .unwrap();
+        let text = format!(
+            "{head}<link name=\"link1\">{}",
+            tail.replacen("radius=\"0.01\"", "radius=\"0.02\"", 2)
+        );
+        let err = PlanarArm::from_urdf_str(&text, "two_radii.urdf")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("expected one radius for all links"), "{err}");
     }
 }

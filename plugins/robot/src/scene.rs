@@ -82,6 +82,57 @@ impl PlanarArm {
         self.link_lengths.len()
     }
 
+    /// Total length (the reach from the base).
+    pub fn reach(&self) -> f64 {
+        self.link_lengths.iter().sum()
+    }
+
+    /// Joint positions `p_0 = base, p_1, ..., p_n` (the last is the end
+    /// effector) for joint angles `q` (each relative to the previous link),
+    /// written into `out` (length `dof + 1`).
+    ///
+    /// ```
+    /// use waymaker_robot::PlanarArm;
+    /// let arm = PlanarArm {
+    ///     base: [0.0, 0.0],
+    ///     link_lengths: vec![0.1, 0.1],
+    ///     link_radius: 0.01,
+    ///     joint_limits: vec![[-3.0, 3.0]; 2],
+    /// };
+    /// let quarter = std::f64::consts::FRAC_PI_2;
+    /// let p = arm.joint_points(&[quarter, -quarter]);
+    /// assert!((p[1][1] - 0.1).abs() < 1e-12 && (p[2][0] - 0.1).abs() < 1e-12);
+    /// assert_eq!(arm.end_effector(&[quarter, -quarter]), p[2]);
+    /// ```
+    pub fn joint_points_into(&self, q: &[f64], out: &mut [[f64; 2]]) {
+        let mut p = self.base;
+        let mut theta = 0.0;
+        out[0] = p;
+        for (i, (&qi, &len)) in q.iter().zip(&self.link_lengths).enumerate() {
+            theta += qi;
+            p = [p[0] + len * theta.cos(), p[1] + len * theta.sin()];
+            out[i + 1] = p;
+        }
+    }
+
+    /// Joint positions `p_0, ..., p_n` as a vector.
+    pub fn joint_points(&self, q: &[f64]) -> Vec<[f64; 2]> {
+        let mut out = vec![[0.0; 2]; self.dof() + 1];
+        self.joint_points_into(q, &mut out);
+        out
+    }
+
+    /// End-effector position (the tip of the last link).
+    pub fn end_effector(&self, q: &[f64]) -> [f64; 2] {
+        let mut p = self.base;
+        let mut theta = 0.0;
+        for (&qi, &len) in q.iter().zip(&self.link_lengths) {
+            theta += qi;
+            p = [p[0] + len * theta.cos(), p[1] + len * theta.sin()];
+        }
+        p
+    }
+
     /// The joint limits as the core's [`JointLimits`].
     pub fn limits(&self) -> JointLimits {
         JointLimits::new(self.joint_limits.iter().map(|b| (b[0], b[1])).collect())
