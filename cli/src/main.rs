@@ -46,7 +46,21 @@ enum Command {
     Bench(commands::bench::Command),
 }
 
+/// Restores the default action of SIGPIPE, which Rust programs ignore: a
+/// reader that closes the pipe early (`waymaker inspect RUN | head`) then
+/// ends this process quietly, as it ends any Unix tool, instead of making
+/// the next print panic.
+#[cfg(unix)]
+fn quiet_on_closed_pipe() {
+    // SAFETY: called once at start-up, before any thread is spawned.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    quiet_on_closed_pipe();
     waymaker_plugins::link();
     let cli = Cli::parse();
     let result = match cli.command {

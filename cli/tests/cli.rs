@@ -746,3 +746,22 @@ fn inspect_summarizes_a_run_without_changing_it() {
     let out = waymaker(&["inspect", "nowhere"], dir.path());
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A reader that closes the pipe early (`waymaker config show X | head -1`)
+/// ends the tool quietly, as it ends any Unix tool: no panic message.
+#[cfg(unix)]
+#[test]
+fn a_closed_output_pipe_ends_the_tool_without_a_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(BIN)
+        .args(["config", "show", "pusher-4obs-mp-sac"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end before the tool has written anything.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
