@@ -71,7 +71,7 @@ pub struct Sac {
     target_entropy: f64,
     workspace: Workspace,
     /// The second thread of an update on the CPU with 2 or more threads.
-    helper: Option<Arc<HelperThreads>>,
+    helper: Arc<HelperThreads>,
     index_scratch: Vec<i64>,
     noise_scratch: Vec<f32>,
     obs_scratch: Vec<f32>,
@@ -103,20 +103,17 @@ impl Sac {
         // On the CPU with 2 or more threads, an update's independent halves
         // run side by side, each half with its share of libtorch threads.
         let threads = config.threads();
-        let helper = if device == Device::Cpu && threads >= 2 {
-            let helper_threads = threads / 2;
-            let helper = HelperThreads::new(1, "waymaker-sac-helper", move || {
-                tch::set_num_threads(helper_threads as i32)
-            })
-            .map_err(|e| Error::Backend(format!("SAC: cannot start its helper thread: {e}")))?;
-            Some(Arc::new(helper))
-        } else {
-            None
-        };
-        let own_threads = if helper.is_some() {
-            threads - threads / 2
-        } else {
+        let helpers = usize::from(device == Device::Cpu && threads >= 2);
+        let helper_threads = threads / 2;
+        let helper = HelperThreads::new(helpers, "waymaker-sac-helper", move || {
+            tch::set_num_threads(helper_threads as i32)
+        })
+        .map_err(|e| Error::Backend(format!("SAC: cannot start its helper thread: {e}")))?;
+        let helper = Arc::new(helper);
+        let own_threads = if helper.is_empty() {
             threads
+        } else {
+            threads - threads / 2
         };
         tch::set_num_threads(own_threads as i32);
         let actor_dims = networks::actor_dims(obs_dim, action_dim, &config.actor_hidden);

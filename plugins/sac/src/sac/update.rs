@@ -25,23 +25,6 @@ pub(crate) struct Minibatch {
     pub noise: Tensor,
 }
 
-/// Runs `here` and `there`: side by side when the agent has a helper thread,
-/// else one after the other. The two never touch the same output, so the
-/// result is the same either way.
-fn join<RA, RB: Send>(
-    helper: Option<&HelperThreads>,
-    here: impl FnOnce() -> RA,
-    there: impl FnOnce() -> RB + Send,
-) -> (RA, RB) {
-    match helper {
-        Some(helper) => helper.join(here, there),
-        None => {
-            let a = here();
-            (a, there())
-        }
-    }
-}
-
 /// Scalars of one update, as tensors (read back only when asked for).
 pub(crate) struct UpdateStats {
     values: Tensor,
@@ -160,7 +143,7 @@ impl Sac {
         with_stats: bool,
     ) -> Option<UpdateStats> {
         let helper = self.helper.clone();
-        let helper = helper.as_deref();
+        let helper = &*helper;
         let columns = self.columns(batch);
         // a~ ~ pi(.|s) and a' ~ pi(.|s'): the actor on s beside the actor on s'.
         let (pi, next) = self.sample_actions(&columns, &batch.noise, helper);
@@ -206,7 +189,7 @@ impl Sac {
         &mut self,
         columns: &Columns,
         noise: &Tensor,
-        helper: Option<&HelperThreads>,
+        helper: &HelperThreads,
     ) -> (Squashed, Squashed) {
         let b = self.config.batch_size as i64;
         let da = self.action_dim as i64;
@@ -215,8 +198,7 @@ impl Sac {
         let _ = Tensor::cat_out(&ws.actor.inputs[0], &[&columns.obs, &columns.next_obs], 0);
         let [on_s, on_next] = &mut ws.actor_halves;
         let second_actor = &mut ws.second.actor;
-        join(
-            helper,
+        helper.join(
             || on_s.forward(actor),
             move || on_next.forward(second_actor),
         );
@@ -232,7 +214,7 @@ impl Sac {
         columns: &Columns,
         pi: &Squashed,
         next: &Squashed,
-        helper: Option<&HelperThreads>,
+        helper: &HelperThreads,
     ) {
         let b = self.config.batch_size as i64;
         let ws = &mut self.workspace;
@@ -248,8 +230,7 @@ impl Sac {
         let [critic0, critic1] = &mut ws.critics;
         let [target_layers0, target_layers1] = &mut self.target_critics;
         let [layers0, layers1] = &mut self.critics;
-        join(
-            helper,
+        helper.join(
             || {
                 target0.forward(target_layers0);
                 critic0.forward(layers0);
@@ -264,7 +245,7 @@ impl Sac {
     /// The twins' backward passes, critic 0 beside critic 1: the gradient of
     /// `J_Q` into the critics' weights and the critics' part of `dJ_pi /
     /// da~` into the workspace's `d_action`.
-    fn critic_gradients(&mut self, y: &Tensor, helper: Option<&HelperThreads>) -> CriticOutputs {
+    fn critic_gradients(&mut self, y: &Tensor, helper: &HelperThreads) -> CriticOutputs {
         let b = self.config.batch_size as i64;
         let ws = &mut self.workspace;
         let q = [0, 1].map(|c| &ws.critics[c].out);
@@ -288,8 +269,7 @@ impl Sac {
         let d_action1 = &mut ws.second.d_action;
         let td1 = td[1].shallow_clone();
         let obs_dim = self.obs_dim as i64;
-        join(
-            helper,
+        helper.join(
             || {
                 critic_backward(
                     acts0,
@@ -315,7 +295,7 @@ impl Sac {
     /// The actor's backward pass from `dJ_pi / da~` (in the workspace) and
     /// the `alpha log pi` term; at each layer its weight gradient beside the
     /// gradient it passes down.
-    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor, helper: Option<&HelperThreads>) {
+    fn actor_gradient(&mut self, pi: &Squashed, alpha: &Tensor, helper: &HelperThreads) {
         let b = self.config.batch_size as i64;
         let Workspace {
             actor_halves,
@@ -333,8 +313,7 @@ impl Sac {
             }
             let s = &mut *second;
             let dz_second = dz.shallow_clone();
-            let (_, below) = join(
-                helper,
+            let (_, below) = helper.join(
                 || networks::weight_gradient(&self.actor_grad[k], &inputs[k], &dz, b),
                 move || {
                     networks::input_gradient(
@@ -400,8 +379,7 @@ impl Sac {
             Some(step) => {
                 let helper = self.helper.clone();
                 let step = &step;
-                join(
-                    helper.as_deref(),
+                helper.join(
                     // SAFETY: the two sides step different groups.
                     || unsafe {
                         step.apply(ACTOR_GROUP);
