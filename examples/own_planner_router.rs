@@ -142,7 +142,7 @@ impl ActionRouter for EuclideanThreshold {
     }
 }
 
-/// The `[router]` table of [`EuclideanThreshold`].
+/// The `router` table of [`EuclideanThreshold`] (in `[action_space]`).
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EuclideanThresholdConfig {
@@ -158,7 +158,7 @@ impl RouterConfig for EuclideanThresholdConfig {
         if matches!(mapping, ActionMapping::Piecewise { .. }) {
             return Err(Error::config(
                 "<config>",
-                "action_mapping.type",
+                "mapping.type",
                 "the euclidean_threshold router needs type = \"linear\"",
             ));
         }

@@ -7,7 +7,7 @@
 //! ```
 
 use waymaker::testing::{FixedStepParameterizer, PointRobotSim, StraightLinePlanner};
-use waymaker::{ActionMapping, Agent, AugmentedEnv, NormThreshold, RandomAgent};
+use waymaker::{ActionMapping, ActionSpace, Agent, AugmentedEnv, NormThreshold, RandomAgent};
 
 fn main() -> waymaker::Result<()> {
     let sim = PointRobotSim::builder()
@@ -17,8 +17,10 @@ fn main() -> waymaker::Result<()> {
     let mut env = AugmentedEnv::builder(Box::new(sim))
         .planner(Box::new(StraightLinePlanner))
         .time_parameterizer(Box::new(FixedStepParameterizer::new(0.05)))
-        .router(Box::new(NormThreshold { eta: 0.1 }))
-        .action_mapping(ActionMapping::Linear { action_range: 0.6 })
+        .action_space(ActionSpace::new(
+            ActionMapping::Linear { action_range: 0.6 },
+            Box::new(NormThreshold { eta: 0.1 }),
+        )?)
         .build()?;
     let mut agent = RandomAgent::new(env.action_dim(), 0);
     let (mut actions, mut planned, mut durations) = (0u64, 0u64, 0u64);

@@ -12,10 +12,10 @@
 use std::path::PathBuf;
 
 use waymaker::{
-    ActionMapping, AugmentedEnvSettings, InvalidTargetHandling, NormThresholdConfig,
-    PlannerFailureHandling, PlanningBudget, RewardAggregation,
+    ActionMapping, ActionSpaceConfig, AugmentedEnvSettings, InvalidTargetHandling,
+    NormThresholdConfig, PlannerFailureHandling, PlanningBudget, RewardAggregation,
 };
-use waymaker_experiment::{ExperimentConfig, Schedule, Trainer, TrajectoryReuse};
+use waymaker_experiment::{EnvConfig, ExperimentConfig, Schedule, Trainer, TrajectoryReuse};
 use waymaker_plugins::planners::{RrtConnectConfig, SimplifiedConfig, SimplifierConfig};
 use waymaker_plugins::rapier::{PushReward, Pusher4Obs, PusherConfig};
 use waymaker_plugins::sac::SacConfig;
@@ -51,16 +51,19 @@ fn paper_setup() -> ExperimentConfig {
     // acceleration limits, then executed one control step at a time.
     let time_parameterizer = ToppConfig::default();
 
-    // The policy's action a in [-1, 1]^4: |a_i| <= omega maps to a direct
-    // displacement of at most eta = 0.1 rad; beyond, linearly up to 1 rad,
-    // a planner goal. The router plans when max_i |displacement_i| > eta,
-    // and reads eta from the map (it is written once).
-    let action_mapping = ActionMapping::Piecewise {
-        omega: 0.5,
-        eta: 0.1,
-        action_range: 1.0,
+    // The action space. The policy's action a in [-1, 1]^4: |a_i| <= omega
+    // maps to a direct displacement of at most eta = 0.1 rad; beyond,
+    // linearly up to 1 rad, a planner goal. The router plans when
+    // max_i |displacement_i| > eta, and reads eta from the map (it is
+    // written once).
+    let action_space = ActionSpaceConfig {
+        mapping: ActionMapping::Piecewise {
+            omega: 0.5,
+            eta: 0.1,
+            action_range: 1.0,
+        },
+        router: Box::new(NormThresholdConfig { eta: None }),
     };
-    let router = NormThresholdConfig { eta: None };
 
     // The semi-MDP: a planner action's rewards are summed with discount,
     // and the agent discounts the transition by gamma^H. The straight line
@@ -68,7 +71,7 @@ fn paper_setup() -> ExperimentConfig {
     // planner runs only when it is blocked. A goal inside an obstacle moves
     // to the nearest valid one within 0.6 rad; a failed plan holds for one
     // step. The planning budget counts iterations, so runs repeat exactly.
-    let env = AugmentedEnvSettings {
+    let settings = AugmentedEnvSettings {
         gamma: 0.99,
         reward_aggregation: RewardAggregation::Discounted,
         interpolate_first: true,
@@ -101,12 +104,13 @@ fn paper_setup() -> ExperimentConfig {
         name: "pusher-4obs-mp-sac".into(),
         seeds: vec![0, 1, 2, 3],
         output_dir: PathBuf::from("runs"),
-        task: Box::new(task),
-        planner: Some(Box::new(planner)),
-        time_parameterizer: Some(Box::new(time_parameterizer)),
-        router: Box::new(router),
-        action_mapping,
-        env,
+        environment: EnvConfig {
+            task: Box::new(task),
+            planner: Some(Box::new(planner)),
+            time_parameterizer: Some(Box::new(time_parameterizer)),
+            action_space,
+            settings,
+        },
         trajectory_reuse: Some(trajectory_reuse),
         agent: Box::new(agent),
         schedule: Schedule {

@@ -46,16 +46,14 @@ impl Default for ActionMapping {
 }
 
 impl ActionMapping {
-    /// Checks the parameters.
+    /// Checks the parameters; errors name the field as one of the
+    /// `[action_space]` table's `mapping`.
     pub fn validate(&self) -> Result<()> {
-        let bad =
-            |f: &str, m: &str| Err(Error::config("<config>", format!("action_mapping.{f}"), m));
+        let bad = |f: &str, m: &str| Err(Error::config("<config>", format!("mapping.{f}"), m));
         match *self {
-            ActionMapping::Linear { action_range } => crate::error::require_positive(
-                "<config>",
-                "action_mapping.action_range",
-                action_range,
-            ),
+            ActionMapping::Linear { action_range } => {
+                crate::error::require_positive("<config>", "mapping.action_range", action_range)
+            }
             ActionMapping::Piecewise { omega, .. } if !(omega > 0.0 && omega < 1.0) => {
                 bad("omega", "expected 0 < omega < 1")
             }

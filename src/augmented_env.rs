@@ -9,9 +9,8 @@ use serde::{Deserialize, Serialize};
 use crate::rng::derive_seed;
 use crate::space::linf_norm;
 use crate::{
-    ActionMapping, ActionRouter, Counters, DiscreteMotionValidator, Error, NormThreshold, Planner,
-    PlannerStatus, Result, Route, SeededRng, Simulator, StateValidityChecker, StepOutcome,
-    TimeParameterizer,
+    ActionSpace, Counters, DiscreteMotionValidator, Error, Planner, PlannerStatus, Result, Route,
+    SeededRng, Simulator, StateValidityChecker, StepOutcome, TimeParameterizer,
 };
 
 mod planner_action;
@@ -103,8 +102,7 @@ pub struct AugmentedEnv {
     sim: Box<dyn Simulator>,
     planner: Option<Box<dyn Planner>>,
     parameterizer: Option<Box<dyn TimeParameterizer>>,
-    router: Box<dyn ActionRouter>,
-    mapping: ActionMapping,
+    action_space: ActionSpace,
     settings: AugmentedEnvSettings,
     validator: DiscreteMotionValidator,
     tolerant_validator: Option<DiscreteMotionValidator>,
@@ -117,8 +115,7 @@ pub struct AugmentedEnvBuilder {
     sim: Box<dyn Simulator>,
     planner: Option<Box<dyn Planner>>,
     parameterizer: Option<Box<dyn TimeParameterizer>>,
-    router: Box<dyn ActionRouter>,
-    mapping: ActionMapping,
+    action_space: ActionSpace,
     settings: AugmentedEnvSettings,
 }
 
@@ -133,14 +130,10 @@ impl AugmentedEnvBuilder {
         self.parameterizer = Some(p);
         self
     }
-    /// The router (default: `NormThreshold { eta: 0.1 }`).
-    pub fn router(mut self, router: Box<dyn ActionRouter>) -> Self {
-        self.router = router;
-        self
-    }
-    /// The action mapping (default: linear with `A = 2`).
-    pub fn action_mapping(mut self, mapping: ActionMapping) -> Self {
-        self.mapping = mapping;
+    /// The action space: mapping and router (default: the paper's, the
+    /// linear map with `A = 2` and the norm threshold `eta = 0.1`).
+    pub fn action_space(mut self, action_space: ActionSpace) -> Self {
+        self.action_space = action_space;
         self
     }
     /// The settings.
@@ -152,9 +145,7 @@ impl AugmentedEnvBuilder {
     /// needs a planner and a time parameterizer.
     pub fn build(self) -> Result<AugmentedEnv> {
         self.settings.validate()?;
-        self.mapping.validate()?;
-        self.router.validate()?;
-        let can_plan = self.router.may_plan();
+        let can_plan = self.action_space.may_plan();
         if can_plan && (self.planner.is_none() || self.parameterizer.is_none()) {
             return Err(Error::config(
                 "<config>",
@@ -173,8 +164,7 @@ impl AugmentedEnvBuilder {
             sim: self.sim,
             planner: self.planner,
             parameterizer: self.parameterizer,
-            router: self.router,
-            mapping: self.mapping,
+            action_space: self.action_space,
             settings: self.settings,
             validator,
             tolerant_validator,
@@ -191,8 +181,7 @@ impl AugmentedEnv {
             sim,
             planner: None,
             parameterizer: None,
-            router: Box::new(NormThreshold::default()),
-            mapping: ActionMapping::default(),
+            action_space: ActionSpace::default(),
             settings: AugmentedEnvSettings::default(),
         }
     }
@@ -205,7 +194,7 @@ impl AugmentedEnv {
     /// Action length the policy must output: one per joint plus the router's
     /// extra dimensions.
     pub fn action_dim(&self) -> usize {
-        self.sim.dof() + self.router.extra_action_dims()
+        self.action_space.dim(self.sim.dof())
     }
 
     /// The wrapped simulator.
@@ -213,14 +202,9 @@ impl AugmentedEnv {
         self.sim.as_ref()
     }
 
-    /// The action mapping.
-    pub fn action_mapping(&self) -> &ActionMapping {
-        &self.mapping
-    }
-
-    /// The router.
-    pub fn router(&self) -> &dyn ActionRouter {
-        self.router.as_ref()
+    /// The action space (mapping and router).
+    pub fn action_space(&self) -> &ActionSpace {
+        &self.action_space
     }
 
     /// The settings.
@@ -272,13 +256,13 @@ impl AugmentedEnv {
             )));
         }
         let dof = self.sim.dof();
-        let displacement = self.mapping.to_displacement(&action[..dof]);
+        let displacement = self.action_space.displacement(action, dof);
         self.counters.policy_interactions += 1;
         let q = self.joint_positions();
         let target: Vec<f64> = q.iter().zip(&displacement).map(|(a, b)| a + b).collect();
         let target = self.sim.joint_limits().clamp(&target);
         let executed: Vec<f64> = target.iter().zip(&q).map(|(g, s)| g - s).collect();
-        let route = match self.router.route(action, &executed) {
+        let route = match self.action_space.route(action, &executed) {
             Route::Plan if linf_norm(&executed) <= ZERO_DISPLACEMENT => Route::Direct,
             route => route,
         };

@@ -4,8 +4,8 @@
 //! Yamada et al., *Motion Planner Augmented Action Spaces for Reinforcement
 //! Learning*.
 //!
-//! The policy outputs a joint-space displacement `a`. An [`ActionRouter`]
-//! decides whether `a` is executed directly as one simulator step or whether
+//! The policy outputs a joint-space displacement `a`. The [`ActionSpace`]
+//! maps the policy's output to it and its [`ActionRouter`] decides whether `a` is executed directly as one simulator step or whether
 //! `g = q + a` becomes a goal for a [`Planner`]; a planned path is
 //! time-parameterized by a [`TimeParameterizer`], executed sample by sample,
 //! and its rewards are folded into one semi-MDP transition of duration `H`.
@@ -25,7 +25,7 @@
 //! let mut env = AugmentedEnv::builder(Box::new(sim))
 //!     .planner(Box::new(StraightLinePlanner))
 //!     .time_parameterizer(Box::new(FixedStepParameterizer::new(0.05)))
-//!     .router(Box::new(NormThreshold { eta: 0.1 }))
+//!     .action_space(ActionSpace::new(ActionMapping::default(), Box::new(NormThreshold { eta: 0.1 })).unwrap())
 //!     .build()
 //!     .unwrap();
 //! let obs = env.reset(7);
@@ -36,6 +36,7 @@
 #![warn(missing_docs)]
 
 pub mod action_mapping;
+pub mod action_space;
 pub mod agent;
 pub mod augmented_env;
 pub mod config;
@@ -55,6 +56,7 @@ pub mod timing;
 pub mod validity;
 
 pub use action_mapping::ActionMapping;
+pub use action_space::{ActionSpace, ActionSpaceConfig};
 pub use agent::{Agent, AgentConfig, AgentContext, Metrics, RandomAgent, Transition};
 pub use augmented_env::{
     AugmentedEnv, AugmentedEnvBuilder, AugmentedEnvSettings, AugmentedInfo, AugmentedStep,
@@ -81,12 +83,12 @@ pub use validity::{DiscreteMotionValidator, MotionCheck, MotionValidator, StateV
 /// Everything a plugin or an experiment usually needs, in one import.
 pub mod prelude {
     pub use crate::{
-        ActionMapping, ActionRouter, Agent, AgentConfig, AgentContext, AlwaysPlan, AugmentedEnv,
-        AugmentedEnvSettings, AugmentedStep, DiscreteMotionValidator, Error, GatedThreshold,
-        JointLimits, JointPath, MotionCheck, MotionLimits, MotionValidator, NeverPlan,
-        NormThreshold, NormThresholdConfig, Planner, PlannerConfig, PlannerOutcome, PlannerStatus,
-        PlanningBudget, PlanningProblem, Result, Route, RouterConfig, SeededRng, Simulator,
-        StateValidityChecker, StepOutcome, TaskConfig, TimeParameterizer, TimeParameterizerConfig,
-        Trajectory, Transition,
+        ActionMapping, ActionRouter, ActionSpace, ActionSpaceConfig, Agent, AgentConfig,
+        AgentContext, AlwaysPlan, AugmentedEnv, AugmentedEnvSettings, AugmentedStep,
+        DiscreteMotionValidator, Error, GatedThreshold, JointLimits, JointPath, MotionCheck,
+        MotionLimits, MotionValidator, NeverPlan, NormThreshold, NormThresholdConfig, Planner,
+        PlannerConfig, PlannerOutcome, PlannerStatus, PlanningBudget, PlanningProblem, Result,
+        Route, RouterConfig, SeededRng, Simulator, StateValidityChecker, StepOutcome, TaskConfig,
+        TimeParameterizer, TimeParameterizerConfig, Trajectory, Transition,
     };
 }

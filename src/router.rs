@@ -1,10 +1,11 @@
 //! Action routers: per action, a direct step or a planner call.
 //!
-//! A router is built from its `[router]` table ([`RouterConfig`]) together
-//! with the action mapping it routes, so that a threshold the mapping
-//! already defines (the piecewise map's `eta`) is written once: the
-//! `norm_threshold` router reads it from there, and a router whose rule
-//! would give the mapping's parameters no meaning is refused.
+//! A router is built from its table ([`RouterConfig`], `router` in
+//! `[action_space]`) together with the action mapping it routes, so that a
+//! threshold the mapping already defines (the piecewise map's `eta`) is
+//! written once: the `norm_threshold` router reads it from there, and a
+//! router whose rule would give the mapping's parameters no meaning is
+//! refused. [`ActionSpace`](crate::ActionSpace) owns the two together.
 
 use serde::{Deserialize, Serialize};
 
@@ -44,8 +45,8 @@ pub trait ActionRouter: std::fmt::Debug + Send + Sync {
     }
 }
 
-/// A router's configuration (the `[router]` table), selectable in TOML by
-/// `type`.
+/// A router's configuration (`router` in the `[action_space]` table),
+/// selectable in TOML by `type`.
 #[typetag::serde(tag = "type")]
 pub trait RouterConfig: std::fmt::Debug + Send + Sync {
     /// Builds the router for the actions `mapping` produces; errors name
@@ -60,11 +61,12 @@ pub trait RouterConfig: std::fmt::Debug + Send + Sync {
 fn piecewise_unused(router: &str) -> Error {
     Error::config(
         "<config>",
-        "action_mapping.type",
+        "mapping.type",
         format!(
             "the `{router}` router does not route by the piecewise map's eta, so omega and \
-             eta would mean nothing; use `type = \"linear\"` with this router, or \
-             `type = \"norm_threshold\"` with the piecewise map"
+             eta would mean nothing; use the linear map (`mapping = {{ type = \"linear\", \
+             action_range = ... }}`) with this router, or `router = {{ type = \
+             \"norm_threshold\" }}` with the piecewise map"
         ),
     )
 }
@@ -103,7 +105,7 @@ impl ActionRouter for NormThreshold {
     }
 }
 
-/// The `[router]` table of [`NormThreshold`] (`type = "norm_threshold"`).
+/// The `router` table of [`NormThreshold`] (`type = "norm_threshold"`).
 ///
 /// With the piecewise map the threshold is the map's own `eta` (leave
 /// `eta` out here; a value that differs is an error); with the linear map
@@ -138,8 +140,8 @@ impl RouterConfig for NormThresholdConfig {
                     "<config>",
                     "router.eta",
                     format!(
-                        "eta = {e} contradicts action_mapping.eta = {eta}: with the piecewise \
-                         map the planner threshold is the map's eta, written once; remove \
+                        "eta = {e} contradicts mapping.eta = {eta}: with the piecewise map \
+                         the planner threshold is the map's eta, written once; remove \
                          router.eta"
                     ),
                 ))

@@ -67,7 +67,7 @@ fn every_committed_run_config_still_loads_and_builds() {
 #[test]
 fn the_planner_threshold_is_the_piecewise_maps_eta() {
     let text = preset_text("pusher-4obs-mp-sac");
-    assert!(!text.contains("[router]\ntype = \"norm_threshold\"\neta"));
+    assert!(!text.contains("[action_space.router]\ntype = \"norm_threshold\"\neta"));
     let env = ExperimentConfig::from_toml_str(&text, "preset.toml")
         .unwrap()
         .build_env()
@@ -76,20 +76,21 @@ fn the_planner_threshold_is_the_piecewise_maps_eta() {
     // Just above the map's eta (0.1 rad on one joint) is a planner goal.
     let mut d = vec![0.0; dof];
     d[1] = 0.1001;
-    let action = env.action_mapping().to_action(&d);
-    assert_eq!(env.router().route(&action, &d), waymaker::Route::Plan);
+    let space = env.action_space();
+    let action = space.mapping().to_action(&d);
+    assert_eq!(space.route(&action, &d), waymaker::Route::Plan);
     d[1] = 0.0999;
-    let action = env.action_mapping().to_action(&d);
-    assert_eq!(env.router().route(&action, &d), waymaker::Route::Direct);
+    let action = space.mapping().to_action(&d);
+    assert_eq!(space.route(&action, &d), waymaker::Route::Direct);
 
     let agreeing = text.replace(
-        "[router]\ntype = \"norm_threshold\"\n",
-        "[router]\ntype = \"norm_threshold\"\neta = 0.1\n",
+        "[action_space.router]\ntype = \"norm_threshold\"\n",
+        "[action_space.router]\ntype = \"norm_threshold\"\neta = 0.1\n",
     );
     ExperimentConfig::from_toml_str(&agreeing, "old.toml").unwrap();
     let contradicting = text.replace(
-        "[router]\ntype = \"norm_threshold\"\n",
-        "[router]\ntype = \"norm_threshold\"\neta = 0.2\n",
+        "[action_space.router]\ntype = \"norm_threshold\"\n",
+        "[action_space.router]\ntype = \"norm_threshold\"\neta = 0.2\n",
     );
     let err = config_error(&contradicting);
     assert!(
@@ -107,12 +108,12 @@ fn routers_that_ignore_the_piecewise_eta_are_refused() {
         "type = \"never_plan\"",
     ] {
         let edited = text.replace(
-            "[router]\ntype = \"norm_threshold\"\n",
-            &format!("[router]\n{router}\n"),
+            "[action_space.router]\ntype = \"norm_threshold\"\n",
+            &format!("[action_space.router]\n{router}\n"),
         );
         let err = config_error(&edited);
         assert!(
-            err.contains("action_mapping.type") && err.contains("linear"),
+            err.contains("action_space.mapping.type") && err.contains("linear"),
             "{router}: {err}"
         );
     }

@@ -23,8 +23,13 @@ fn planner_actions_on_pusher_reach_valid_goals() {
                 .unwrap(),
         )
         .time_parameterizer(waymaker_timing::ToppConfig::default().build().unwrap())
-        .router(Box::new(AlwaysPlan))
-        .action_mapping(waymaker::ActionMapping::Linear { action_range: 1.0 })
+        .action_space(
+            waymaker::ActionSpace::new(
+                waymaker::ActionMapping::Linear { action_range: 1.0 },
+                Box::new(AlwaysPlan),
+            )
+            .unwrap(),
+        )
         .build()
         .unwrap();
     let mut rng = SeededRng::seed_from_u64(5);
@@ -131,14 +136,13 @@ horizon = 40
 type = "rrt_connect"
 [time_parameterizer]
 type = "trapezoidal"
-[router]
-type = "norm_threshold"
-eta = 0.1
-[action_mapping]
+[action_space.mapping]
 type = "piecewise"
 omega = 0.5
 eta = 0.1
 action_range = 0.5
+[action_space.router]
+type = "norm_threshold"
 [trajectory_reuse]
 max_segments = 4
 [agent]

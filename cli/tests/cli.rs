@@ -16,12 +16,9 @@ type = "straight_line"
 [time_parameterizer]
 type = "fixed_step"
 max_step = 0.05
-[router]
-type = "norm_threshold"
-eta = 0.1
-[action_mapping]
-type = "linear"
-action_range = 0.5
+[action_space]
+mapping = { type = "linear", action_range = 0.5 }
+router = { type = "norm_threshold", eta = 0.1 }
 [agent]
 type = "random"
 [schedule]

@@ -64,7 +64,7 @@ fn build_env(config: &str) -> PyResult<AugmentedEnv> {
     waymaker_plugins::link();
     let (text, origin) = config_text(config)?;
     let mut env_config = EnvConfig::from_toml_str(&text, &origin).map_err(py_err)?;
-    env_config.env.record_samples = true;
+    env_config.settings.record_samples = true;
     env_config.build().map_err(py_err)
 }
 

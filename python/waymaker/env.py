@@ -16,8 +16,7 @@ class WaymakerEnv(gym.Env):
 
     ``config`` is a preset name (``waymaker.preset_names()``), the path of
     a TOML experiment config or TOML text; its ``[task]``, ``[planner]``,
-    ``[time_parameterizer]``, ``[router]``, ``[action_mapping]`` and
-    ``[env]`` tables build the environment exactly as ``waymaker train``
+    ``[time_parameterizer]``, ``[action_space]`` and ``[env]`` tables build the environment exactly as ``waymaker train``
     does (``[agent]`` and ``[schedule]`` are ignored).
 
     ``step`` returns the semi-MDP reward of ``[env] reward_aggregation``

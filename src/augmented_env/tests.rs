@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::testing::{FixedStepParameterizer, PointRobotSim, ScriptedPlanner, StraightLinePlanner};
-use crate::{AlwaysPlan, GatedThreshold, NeverPlan};
+use crate::{ActionMapping, ActionRouter, AlwaysPlan, GatedThreshold, NeverPlan, NormThreshold};
 
 const STEP: f64 = 0.05;
 
@@ -22,11 +22,15 @@ fn env_with(
     AugmentedEnv::builder(Box::new(sim))
         .planner(planner)
         .time_parameterizer(Box::new(FixedStepParameterizer::new(STEP)))
-        .router(router)
-        .action_mapping(ActionMapping::Linear { action_range: 2.0 })
+        .action_space(linear(router))
         .settings(settings)
         .build()
         .expect("valid env")
+}
+
+/// The linear map with `A = 2` routed by `router`.
+fn linear(router: Box<dyn ActionRouter>) -> ActionSpace {
+    ActionSpace::new(ActionMapping::Linear { action_range: 2.0 }, router).unwrap()
 }
 
 fn default_env(start: [f64; 2]) -> AugmentedEnv {
@@ -273,7 +277,7 @@ fn each_router_routes_as_documented() {
     // NeverPlan: a large action is one direct step (the robot moves at most
     // its per-step limit), and no planner is needed to build the env.
     let mut env = AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
-        .router(Box::new(NeverPlan))
+        .action_space(linear(Box::new(NeverPlan)))
         .build()
         .unwrap();
     env.reset(1);
@@ -311,7 +315,7 @@ fn both_action_mappings_reach_the_env() {
     let mut env = AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
         .planner(Box::new(StraightLinePlanner))
         .time_parameterizer(Box::new(FixedStepParameterizer::new(STEP)))
-        .action_mapping(mapping)
+        .action_space(ActionSpace::new(mapping, Box::new(NormThreshold { eta: 0.1 })).unwrap())
         .build()
         .unwrap();
     env.reset(1);
@@ -348,7 +352,7 @@ fn bad_actions_are_errors_not_panics() {
         ..Default::default()
     };
     assert!(AugmentedEnv::builder(Box::new(sim_at([-0.8, 0.0])))
-        .router(Box::new(NeverPlan))
+        .action_space(linear(Box::new(NeverPlan)))
         .settings(bad)
         .build()
         .is_err());

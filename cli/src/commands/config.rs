@@ -31,8 +31,8 @@ pub fn run(cmd: Command) -> Result<()> {
                 let config = load(name)?;
                 println!(
                     "{name:<width$} task={:<14} router={:<16} agent={}",
-                    config.task.typetag_name(),
-                    config.router.typetag_name(),
+                    config.environment.task.typetag_name(),
+                    config.environment.action_space.router.typetag_name(),
                     config.agent.typetag_name()
                 );
             }

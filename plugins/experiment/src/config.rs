@@ -4,12 +4,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::env_config::EnvTables;
-use crate::TrajectoryReuse;
-use waymaker::{
-    ActionMapping, Agent, AgentConfig, AgentContext, AugmentedEnv, AugmentedEnvSettings, Error,
-    PlannerConfig, Result, RouterConfig, TaskConfig, TimeParameterizerConfig,
-};
+use crate::env_config::ConfigFile;
+use crate::{EnvConfig, TrajectoryReuse};
+use waymaker::{Agent, AgentConfig, AgentContext, AugmentedEnv, Error, Result};
 
 /// When to stop, evaluate and checkpoint, in environment steps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,35 +52,26 @@ impl Schedule {
 }
 
 /// One experiment, as data. Every plugin part is chosen by its `type`.
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+///
+/// In TOML the environment's tables (`[task]`, `[planner]`,
+/// `[time_parameterizer]`, `[action_space]`, `[env]`) sit beside the
+/// experiment's own; in code they are [`EnvConfig`], the part that builds
+/// the environment.
+#[derive(Debug, Serialize)]
 pub struct ExperimentConfig {
     /// Run name; runs go to `<output_dir>/<name>/<seed>/`.
     pub name: String,
-    /// Seeds to run (`train` uses the first unless `--seed` is given).
-    #[serde(default = "ExperimentConfig::default_seeds")]
+    /// Seeds to run (`train` uses the first unless `--seed` is given;
+    /// default `[0]`).
     pub seeds: Vec<u64>,
-    /// Where run directories are created.
-    #[serde(default = "ExperimentConfig::default_output_dir")]
+    /// Where run directories are created (default `runs`).
     pub output_dir: PathBuf,
-    /// The simulated task.
-    pub task: Box<dyn TaskConfig>,
-    /// The motion planner (needed unless the router never plans).
-    #[serde(default)]
-    pub planner: Option<Box<dyn PlannerConfig>>,
-    /// The time parameterizer (needed unless the router never plans).
-    #[serde(default)]
-    pub time_parameterizer: Option<Box<dyn TimeParameterizerConfig>>,
-    /// Direct step or planner call, per action.
-    pub router: Box<dyn RouterConfig>,
-    /// Policy output to joint displacement.
-    #[serde(default)]
-    pub action_mapping: ActionMapping,
-    /// Settings of the augmented environment.
-    #[serde(default)]
-    pub env: AugmentedEnvSettings,
+    /// The environment: task, planner, time parameterizer, action space
+    /// and the semi-MDP's settings.
+    #[serde(flatten)]
+    pub environment: EnvConfig,
     /// MoPA-RL's trajectory reuse (off when absent).
-    #[serde(default)]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub trajectory_reuse: Option<TrajectoryReuse>,
     /// The learning agent.
     pub agent: Box<dyn AgentConfig>,
@@ -92,16 +80,20 @@ pub struct ExperimentConfig {
 }
 
 impl ExperimentConfig {
-    fn default_seeds() -> Vec<u64> {
-        vec![0]
-    }
-    fn default_output_dir() -> PathBuf {
-        PathBuf::from("runs")
-    }
-
     /// Parses a config from TOML text; `origin` names the file in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
-        let config: Self = waymaker::config::from_toml_str(text, origin)?;
+        let file: ConfigFile<Box<dyn AgentConfig>, Schedule> =
+            waymaker::config::from_toml_str(text, origin)?;
+        let (environment, tables) = file.split().map_err(|e| e.in_file(origin))?;
+        let config = Self {
+            name: tables.name.unwrap_or_default(),
+            seeds: tables.seeds.unwrap_or_else(|| vec![0]),
+            output_dir: tables.output_dir.unwrap_or_else(|| PathBuf::from("runs")),
+            environment,
+            trajectory_reuse: tables.trajectory_reuse,
+            agent: tables.agent,
+            schedule: tables.schedule,
+        };
         config.validate().map_err(|e| e.in_file(origin))?;
         Ok(config)
     }
@@ -121,7 +113,7 @@ impl ExperimentConfig {
     pub fn validate(&self) -> Result<()> {
         let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
         if self.name.trim().is_empty() {
-            return err("name", "expected a non-empty run name");
+            return err("name", "expected a non-empty run name (`name = \"...\"`)");
         }
         if self.seeds.is_empty() {
             return err("seeds", "expected at least one seed");
@@ -136,25 +128,14 @@ impl ExperimentConfig {
             return err("schedule.checkpoint_interval", "expected a value > 0");
         }
         if let Some(reuse) = &self.trajectory_reuse {
-            reuse.validate(&self.env)?;
+            reuse.validate(&self.environment.settings)?;
         }
-        self.env_tables().validate()
+        self.environment.validate()
     }
 
     /// Builds the augmented environment.
     pub fn build_env(&self) -> Result<AugmentedEnv> {
-        self.env_tables().build()
-    }
-
-    fn env_tables(&self) -> EnvTables<'_> {
-        EnvTables {
-            task: self.task.as_ref(),
-            planner: self.planner.as_deref(),
-            time_parameterizer: self.time_parameterizer.as_deref(),
-            router: self.router.as_ref(),
-            action_mapping: &self.action_mapping,
-            env: &self.env,
-        }
+        self.environment.build()
     }
 
     /// Builds the agent for `env`.

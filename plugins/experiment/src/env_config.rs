@@ -3,22 +3,25 @@
 //! learning agent (the Python package, a planner study) reads the same TOML
 //! as `waymaker train` and builds the same environment.
 
-use serde::de::IgnoredAny;
-use serde::Deserialize;
+use std::path::PathBuf;
 
+use serde::de::IgnoredAny;
+use serde::{Deserialize, Serialize};
+
+use crate::TrajectoryReuse;
 use waymaker::{
-    ActionMapping, AugmentedEnv, AugmentedEnvSettings, Error, PlannerConfig, Result, RouterConfig,
-    TaskConfig, TimeParameterizerConfig,
+    ActionMapping, ActionSpaceConfig, AugmentedEnv, AugmentedEnvSettings, Error, PlannerConfig,
+    Result, RouterConfig, TaskConfig, TimeParameterizerConfig,
 };
 
 /// The environment tables of an experiment config: `[task]`, `[planner]`,
-/// `[time_parameterizer]`, `[router]`, `[action_mapping]` and `[env]`.
+/// `[time_parameterizer]`, `[action_space]` and `[env]`.
 ///
 /// It reads a whole experiment config (a preset or a `waymaker train`
 /// file): the tables that describe the experiment rather than the
 /// environment (`name`, `seeds`, `output_dir`, `[trajectory_reuse]`,
-/// `[agent]`, `[schedule]`) are read past without building them, so no
-/// agent plugin needs to be linked. Any other key is an error.
+/// `[agent]`, `[schedule]`) are read past without building the agent, so
+/// no agent plugin needs to be linked. Any other key is an error.
 ///
 /// ```
 /// use waymaker_experiment::EnvConfig;
@@ -26,8 +29,8 @@ use waymaker::{
 ///     name = "walk"
 ///     [task]
 ///     type = "point-robot"
-///     [router]
-///     type = "never_plan"
+///     [action_space]
+///     router = { type = "never_plan" }
 ///     [agent]
 ///     type = "an agent this program does not link"
 ///     [schedule]
@@ -37,46 +40,31 @@ use waymaker::{
 /// let mut env = config.build().unwrap();
 /// assert_eq!(env.reset(0).len(), env.observation_dim());
 /// ```
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Serialize)]
 pub struct EnvConfig {
     /// The simulated task.
     pub task: Box<dyn TaskConfig>,
     /// The motion planner (needed unless the router never plans).
-    #[serde(default)]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub planner: Option<Box<dyn PlannerConfig>>,
     /// The time parameterizer (needed unless the router never plans).
-    #[serde(default)]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub time_parameterizer: Option<Box<dyn TimeParameterizerConfig>>,
-    /// Direct step or planner call, per action.
-    pub router: Box<dyn RouterConfig>,
-    /// Policy output to joint displacement.
-    #[serde(default)]
-    pub action_mapping: ActionMapping,
-    /// Settings of the augmented environment.
-    #[serde(default)]
-    pub env: AugmentedEnvSettings,
-    // The experiment's own tables: accepted, and skipped without being
-    // built (so that no agent plugin is needed).
-    #[serde(default, rename = "name")]
-    _name: Option<IgnoredAny>,
-    #[serde(default, rename = "seeds")]
-    _seeds: Option<IgnoredAny>,
-    #[serde(default, rename = "output_dir")]
-    _output_dir: Option<IgnoredAny>,
-    #[serde(default, rename = "trajectory_reuse")]
-    _trajectory_reuse: Option<IgnoredAny>,
-    #[serde(default, rename = "agent")]
-    _agent: Option<IgnoredAny>,
-    #[serde(default, rename = "schedule")]
-    _schedule: Option<IgnoredAny>,
+    /// The action space: the map from policy output to displacement and
+    /// the rule that routes each action.
+    pub action_space: ActionSpaceConfig,
+    /// Settings of the augmented environment (the `[env]` table).
+    #[serde(rename = "env")]
+    pub settings: AugmentedEnvSettings,
 }
 
 impl EnvConfig {
     /// Parses the environment tables of an experiment config (TOML text);
     /// `origin` names the file in errors, which name the field as well.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
-        let config: Self = waymaker::config::from_toml_str(text, origin)?;
+        let file: ConfigFile<Option<IgnoredAny>, Option<IgnoredAny>> =
+            waymaker::config::from_toml_str(text, origin)?;
+        let (config, _) = file.split().map_err(|e| e.in_file(origin))?;
         config.validate().map_err(|e| e.in_file(origin))?;
         Ok(config)
     }
@@ -89,46 +77,10 @@ impl EnvConfig {
 
     /// Checks values that types cannot express; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        self.tables().validate()
-    }
-
-    /// Builds the augmented environment, as `waymaker train` does.
-    pub fn build(&self) -> Result<AugmentedEnv> {
-        self.tables().build()
-    }
-
-    fn tables(&self) -> EnvTables<'_> {
-        EnvTables {
-            task: self.task.as_ref(),
-            planner: self.planner.as_deref(),
-            time_parameterizer: self.time_parameterizer.as_deref(),
-            router: self.router.as_ref(),
-            action_mapping: &self.action_mapping,
-            env: &self.env,
-        }
-    }
-}
-
-/// The environment tables, borrowed from [`EnvConfig`] or from the
-/// experiment config: the one place that checks them and builds the
-/// environment from them.
-pub(crate) struct EnvTables<'a> {
-    pub task: &'a dyn TaskConfig,
-    pub planner: Option<&'a dyn PlannerConfig>,
-    pub time_parameterizer: Option<&'a dyn TimeParameterizerConfig>,
-    pub router: &'a dyn RouterConfig,
-    pub action_mapping: &'a ActionMapping,
-    pub env: &'a AugmentedEnvSettings,
-}
-
-impl EnvTables<'_> {
-    /// Checks values that types cannot express; errors name the field.
-    pub fn validate(&self) -> Result<()> {
         let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
         self.task.validate().map_err(|e| e.in_table("task"))?;
-        self.env.validate()?;
-        self.action_mapping.validate()?;
-        if self.router.build(self.action_mapping)?.may_plan() {
+        self.settings.validate()?;
+        if self.action_space.build()?.may_plan() {
             if self.planner.is_none() {
                 return err(
                     "planner",
@@ -145,19 +97,121 @@ impl EnvTables<'_> {
         Ok(())
     }
 
-    /// Builds the augmented environment.
+    /// Builds the augmented environment, as `waymaker train` does.
     pub fn build(&self) -> Result<AugmentedEnv> {
         let sim = self.task.build()?;
         let mut builder = AugmentedEnv::builder(sim)
-            .router(self.router.build(self.action_mapping)?)
-            .action_mapping(*self.action_mapping)
-            .settings(self.env.clone());
-        if let Some(p) = self.planner {
+            .action_space(self.action_space.build()?)
+            .settings(self.settings.clone());
+        if let Some(p) = &self.planner {
             builder = builder.planner(p.build()?);
         }
-        if let Some(t) = self.time_parameterizer {
+        if let Some(t) = &self.time_parameterizer {
             builder = builder.time_parameterizer(t.build()?);
         }
         builder.build()
+    }
+}
+
+/// Every table of a config file, in one list: read as an experiment
+/// ([`ExperimentConfig`](crate::ExperimentConfig), `Agent` and `Schedule`
+/// built) or as its environment alone ([`EnvConfig`], both read past).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ConfigFile<Agent, Schedule> {
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub seeds: Option<Vec<u64>>,
+    #[serde(default)]
+    pub output_dir: Option<PathBuf>,
+    pub task: Box<dyn TaskConfig>,
+    #[serde(default)]
+    pub planner: Option<Box<dyn PlannerConfig>>,
+    #[serde(default)]
+    pub time_parameterizer: Option<Box<dyn TimeParameterizerConfig>>,
+    #[serde(default)]
+    pub action_space: Option<ActionSpaceConfig>,
+    #[serde(default)]
+    pub env: AugmentedEnvSettings,
+    #[serde(default)]
+    pub trajectory_reuse: Option<TrajectoryReuse>,
+    pub agent: Agent,
+    pub schedule: Schedule,
+    /// The layout before `[action_space]` (still written in older run
+    /// directories): a top-level `[router]`, read into `action_space`.
+    #[serde(default)]
+    router: Option<Box<dyn RouterConfig>>,
+    /// The same: a top-level `[action_mapping]`.
+    #[serde(default)]
+    action_mapping: Option<ActionMapping>,
+}
+
+/// The experiment's own tables of a [`ConfigFile`].
+pub(crate) struct ExperimentTables<Agent, Schedule> {
+    pub name: Option<String>,
+    pub seeds: Option<Vec<u64>>,
+    pub output_dir: Option<PathBuf>,
+    pub trajectory_reuse: Option<TrajectoryReuse>,
+    pub agent: Agent,
+    pub schedule: Schedule,
+}
+
+impl<Agent, Schedule> ConfigFile<Agent, Schedule> {
+    /// The environment and the experiment's own tables. A config in the
+    /// layout before `[action_space]` (top-level `[router]` and
+    /// `[action_mapping]`) reads as the same action space; one that mixes
+    /// both layouts is refused with what to write.
+    pub fn split(self) -> Result<(EnvConfig, ExperimentTables<Agent, Schedule>)> {
+        let err = |field: &str, msg: &str| Err(Error::config("<config>", field, msg));
+        let action_space =
+            match (self.action_space, self.router, self.action_mapping) {
+                (Some(space), None, None) => space,
+                (None, Some(router), mapping) => ActionSpaceConfig {
+                    mapping: mapping.unwrap_or_default(),
+                    router,
+                },
+                (Some(_), router, _) => {
+                    let table = if router.is_some() {
+                        "router"
+                    } else {
+                        "action_mapping"
+                    };
+                    return err(
+                        table,
+                        "the action space is written once, in [action_space]: move this table's \
+                     fields into `action_space.router` (or `action_space.mapping`) and remove it",
+                    );
+                }
+                (None, None, Some(_)) => {
+                    return err(
+                        "action_mapping",
+                        "expected an [action_space] table with this map as `mapping` and a \
+                     `router` (e.g. `router = { type = \"norm_threshold\" }`)",
+                    )
+                }
+                (None, None, None) => return err(
+                    "action_space",
+                    "expected an [action_space] table with a `router` (e.g. `router = { type = \
+                     \"never_plan\" }`) and a `mapping` (default: `{ type = \"linear\", \
+                     action_range = 2.0 }`)",
+                ),
+            };
+        let env = EnvConfig {
+            task: self.task,
+            planner: self.planner,
+            time_parameterizer: self.time_parameterizer,
+            action_space,
+            settings: self.env,
+        };
+        let experiment = ExperimentTables {
+            name: self.name,
+            seeds: self.seeds,
+            output_dir: self.output_dir,
+            trajectory_reuse: self.trajectory_reuse,
+            agent: self.agent,
+            schedule: self.schedule,
+        };
+        Ok((env, experiment))
     }
 }

@@ -1,5 +1,5 @@
 //! The experiment runner of waymaker: a TOML config describes task, planner,
-//! time parameterizer, router, action mapping, agent and schedule; a
+//! time parameterizer, action space, agent and schedule; a
 //! [`Trainer`] runs it, writing metrics, checkpoints and the resolved config
 //! into a run directory, and resumes exactly where a run stopped. Also here:
 //! the environment part of a config alone ([`EnvConfig`], for code with no

@@ -224,8 +224,8 @@ seeds = [5]
 [task]
 type = "point-robot"
 horizon = 30
-[router]
-type = "never_plan"
+[action_space]
+router = { type = "never_plan" }
 [agent]
 type = "random"
 [schedule]

@@ -18,13 +18,9 @@ type = "straight_line"
 type = "fixed_step"
 max_step = 0.05
 
-[router]
-type = "norm_threshold"
-eta = 0.1
-
-[action_mapping]
-type = "linear"
-action_range = 0.5
+[action_space]
+mapping = { type = "linear", action_range = 0.5 }
+router = { type = "norm_threshold", eta = 0.1 }
 
 [trajectory_reuse]
 max_segments = 5
@@ -162,7 +158,10 @@ fn policy_snapshots_are_kept_at_the_first_checkpoint_of_each_interval_and_load_a
 #[test]
 fn bad_configs_name_the_problem() {
     let cases = [
-        (CONFIG.replace("eta = 0.1", "eta = -0.1"), "router.eta"),
+        (
+            CONFIG.replace("eta = 0.1", "eta = -0.1"),
+            "action_space.router.eta",
+        ),
         (
             CONFIG.replace("type = \"straight_line\"", "type = \"nope\""),
             "straight_line",
@@ -193,8 +192,8 @@ fn a_run_without_planner_needs_a_never_plan_router() {
     let text = CONFIG
         .replace("[planner]\ntype = \"straight_line\"\n", "")
         .replace(
-            "type = \"norm_threshold\"\neta = 0.1",
-            "type = \"never_plan\"",
+            "{ type = \"norm_threshold\", eta = 0.1 }",
+            "{ type = \"never_plan\" }",
         );
     ExperimentConfig::from_toml_str(&text, "ok.toml").unwrap();
     let text = CONFIG.replace("[planner]\ntype = \"straight_line\"\n", "");
@@ -294,4 +293,60 @@ fn the_env_tables_reject_unknown_keys_and_bad_values_by_name() {
     let err = EnvConfig::from_toml_str(&bad, "x.toml").unwrap_err();
     assert!(err.to_string().starts_with("x.toml"), "{err}");
     assert!(err.to_string().contains("eta"), "{err}");
+}
+
+/// `CONFIG` in the layout before `[action_space]`: top-level `[router]`
+/// and `[action_mapping]` tables.
+fn legacy_layout() -> String {
+    CONFIG.replace(
+        "[action_space]\nmapping = { type = \"linear\", action_range = 0.5 }\nrouter = { type = \"norm_threshold\", eta = 0.1 }\n",
+        "[router]\ntype = \"norm_threshold\"\neta = 0.1\n\n[action_mapping]\ntype = \"linear\"\naction_range = 0.5\n",
+    )
+}
+
+#[test]
+fn a_config_in_the_layout_before_action_space_reads_as_the_same_experiment() {
+    let legacy = legacy_layout();
+    assert!(legacy.contains("[router]") && !legacy.contains("[action_space]"));
+    let old = ExperimentConfig::from_toml_str(&legacy, "old.toml").unwrap();
+    assert_eq!(
+        old.to_toml_string().unwrap(),
+        config().to_toml_string().unwrap()
+    );
+    let mut envs = [old.build_env().unwrap(), config().build_env().unwrap()];
+    let obs = envs.each_mut().map(|e| e.reset(4));
+    assert_eq!(obs[0], obs[1]);
+    for action in [[0.9, -0.4], [0.05, 0.02]] {
+        let [a, b] = envs.each_mut().map(|e| e.step(&action).unwrap());
+        assert_eq!((a.observation, a.duration), (b.observation, b.duration));
+    }
+}
+
+#[test]
+fn an_action_space_written_twice_or_not_at_all_is_refused_with_what_to_write() {
+    let both = CONFIG.replace("[agent]", "[router]\ntype = \"never_plan\"\n\n[agent]");
+    let err = ExperimentConfig::from_toml_str(&both, "both.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("both.toml") && err.contains("router"),
+        "{err}"
+    );
+    assert!(err.contains("action_space.router"), "{err}");
+    let none = legacy_layout().replace("[router]\ntype = \"norm_threshold\"\neta = 0.1\n", "");
+    let err = ExperimentConfig::from_toml_str(&none, "none.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("[action_space]") && err.contains("router"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_resolved_config_reads_back_as_the_same_experiment() {
+    let text = config().to_toml_string().unwrap();
+    assert!(text.contains("[action_space"), "{text}");
+    let again = ExperimentConfig::from_toml_str(&text, "resolved.toml").unwrap();
+    assert_eq!(again.to_toml_string().unwrap(), text);
 }

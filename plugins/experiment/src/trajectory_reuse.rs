@@ -5,7 +5,7 @@ use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
 use waymaker::{
-    AugmentedEnv, AugmentedEnvSettings, Error, ExecutedSample, Result, RewardAggregation, Route,
+    AugmentedEnv, AugmentedEnvSettings, Error, ExecutedSample, Result, RewardAggregation,
     SeededRng, Transition,
 };
 
@@ -52,11 +52,11 @@ pub const MIN_REUSED_DURATION: usize = 4;
 /// Only an action of `H >= MIN_REUSED_DURATION` steps is reused, with at
 /// most `min(H, max_segments)` segments drawn without replacement. A
 /// segment `i -> j` (`i < j`, with `i = 0` the state before the action)
-/// becomes the transition whose action is the displacement `q_j - q_i`
-/// mapped back by the env's action mapping (segments whose displacement
-/// does not fit the range, or that the router would not send to the
-/// planner, are skipped: they are relabelled as the planner actions they
-/// could have been), whose reward aggregates the step rewards `i+1..=j` as
+/// becomes the transition whose action is the planner action that asks
+/// for the displacement `q_j - q_i` ([`waymaker::ActionSpace::relabel`]: segments
+/// whose displacement does not fit the range, or that the router would not
+/// send to the planner, are skipped: they are relabelled as the planner
+/// actions they could have been), whose reward aggregates the step rewards `i+1..=j` as
 /// the environment does (its `gamma` and `reward_aggregation`), and which is terminal only when `j` is the final sample of a
 /// terminated action. Its duration is the number of env steps that the
 /// relabelled action takes when executed afresh from rest
@@ -81,12 +81,10 @@ pub fn reuse_transitions(
     if h < MIN_REUSED_DURATION || reuse.max_segments == 0 {
         return Ok(Vec::new());
     }
-    let mapping = *env.action_mapping();
     let step_discount = match env.settings().reward_aggregation {
         RewardAggregation::Discounted => env.settings().gamma,
         RewardAggregation::Sum => 1.0,
     };
-    let range = mapping.action_range();
     let state = |k: usize| -> (&[f64], &[f64]) {
         if k == 0 {
             (start_observation, start_q)
@@ -112,14 +110,9 @@ pub fn reuse_transitions(
         let (obs_i, q_i) = state(i);
         let (obs_j, q_j) = state(j);
         let displacement: Vec<f64> = q_j.iter().zip(q_i).map(|(b, a)| b - a).collect();
-        if displacement.iter().any(|d| d.abs() > range) {
+        let Some(action) = env.action_space().relabel(&displacement, extra_action) else {
             continue;
-        }
-        let mut action = mapping.to_action(&displacement);
-        action.extend_from_slice(extra_action);
-        if env.router().route(&action, &displacement) != Route::Plan {
-            continue;
-        }
+        };
         let mut reward = 0.0;
         let mut discount = 1.0;
         for s in &samples[i..j] {
@@ -144,7 +137,7 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use waymaker::testing::{FixedStepParameterizer, PointRobotSim, StraightLinePlanner};
-    use waymaker::{ActionMapping, AlwaysPlan};
+    use waymaker::{ActionMapping, ActionSpace, AlwaysPlan};
 
     /// A point robot whose planner actions advance 0.1 per env step, with
     /// the semi-MDP's discount and reward aggregation.
@@ -152,8 +145,13 @@ mod tests {
         AugmentedEnv::builder(Box::new(PointRobotSim::builder().boxes(vec![]).build()))
             .planner(Box::new(StraightLinePlanner))
             .time_parameterizer(Box::new(FixedStepParameterizer::new(0.1)))
-            .router(Box::new(AlwaysPlan))
-            .action_mapping(ActionMapping::Linear { action_range: 1.0 })
+            .action_space(
+                ActionSpace::new(
+                    ActionMapping::Linear { action_range: 1.0 },
+                    Box::new(AlwaysPlan),
+                )
+                .unwrap(),
+            )
             .settings(AugmentedEnvSettings {
                 gamma,
                 reward_aggregation,

@@ -1,7 +1,7 @@
 //! SAC learns to drive a 2-D point robot to random goals.
 
 use waymaker::testing::PointRobotSim;
-use waymaker::{Agent, AugmentedEnv, NeverPlan, Transition};
+use waymaker::{ActionMapping, ActionSpace, Agent, AugmentedEnv, NeverPlan, Transition};
 use waymaker_sac::{Sac, SacConfig};
 
 fn env() -> AugmentedEnv {
@@ -11,7 +11,7 @@ fn env() -> AugmentedEnv {
         .horizon(50)
         .build();
     AugmentedEnv::builder(Box::new(sim))
-        .router(Box::new(NeverPlan))
+        .action_space(ActionSpace::new(ActionMapping::default(), Box::new(NeverPlan)).unwrap())
         .build()
         .unwrap()
 }
