@@ -19,27 +19,28 @@ use serde::{Deserialize, Serialize};
 use waymaker::error::require_positive;
 use waymaker::{Error, Result, Simulator, TaskConfig};
 
-use crate::geometry::{Obstacle, Region, MAX_JOINTS};
+use crate::geometry::{Region, MAX_JOINTS};
 use crate::task::{Objective, PlanarTask, PushReward, TaskSpec};
 use crate::world::PhysicsSettings;
 use waymaker_robot::PlanarArm;
+use waymaker_robot::RectObstacle;
 
 /// The two boxes that form the corridor in front of the arm (2-obstacle
 /// layout): the arm must reach through it or around them.
-pub fn two_obstacle_layout() -> Vec<Obstacle> {
+pub fn two_obstacle_layout() -> Vec<RectObstacle> {
     vec![
-        Obstacle::axis_aligned([0.13, 0.11], [0.03, 0.03]),
-        Obstacle::axis_aligned([0.13, -0.11], [0.03, 0.03]),
+        RectObstacle::axis_aligned([0.13, 0.11], [0.03, 0.03]),
+        RectObstacle::axis_aligned([0.13, -0.11], [0.03, 0.03]),
     ]
 }
 
 /// The 4-obstacle layout: the corridor boxes and two boxes beside the arm
 /// that block a stretched arm sweeping from its start (pointing back-down)
 /// to the front.
-pub fn four_obstacle_layout() -> Vec<Obstacle> {
+pub fn four_obstacle_layout() -> Vec<RectObstacle> {
     let mut v = two_obstacle_layout();
-    v.push(Obstacle::axis_aligned([0.02, 0.25], [0.04, 0.04]));
-    v.push(Obstacle::axis_aligned([0.02, -0.25], [0.04, 0.04]));
+    v.push(RectObstacle::axis_aligned([0.02, 0.25], [0.04, 0.04]));
+    v.push(RectObstacle::axis_aligned([0.02, -0.25], [0.04, 0.04]));
     v
 }
 
@@ -58,7 +59,7 @@ pub struct CommonTaskConfig {
     /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
     pub arm_urdf: Option<PathBuf>,
     /// Static obstacles (default: the task's layout).
-    pub obstacles: Option<Vec<Obstacle>>,
+    pub obstacles: Option<Vec<RectObstacle>>,
     /// Region the goal (and object) are sampled in (default: in front of
     /// the arm, behind the corridor).
     pub target_region: Option<Region>,
@@ -115,7 +116,7 @@ impl CommonTaskConfig {
     fn spec(
         &self,
         name: &str,
-        default_obstacles: fn() -> Vec<Obstacle>,
+        default_obstacles: fn() -> Vec<RectObstacle>,
         success_threshold: f64,
         objective: Objective,
     ) -> Result<TaskSpec> {
@@ -135,7 +136,16 @@ impl CommonTaskConfig {
         }
         let obstacles = self.obstacles.clone().unwrap_or_else(default_obstacles);
         for (k, o) in obstacles.iter().enumerate() {
-            o.validate(CONFIG_FILE, &format!("obstacles[{k}]"))?;
+            let field = format!("obstacles[{k}]");
+            o.validate(CONFIG_FILE, &field)?;
+            // A scene may hold a degenerate rectangle; a physics body needs a size.
+            if o.half_extents.iter().any(|h| *h <= 0.0) {
+                return Err(Error::config(
+                    CONFIG_FILE,
+                    format!("{field}.half_extents"),
+                    format!("is {:?}; expected two values > 0", o.half_extents),
+                ));
+            }
         }
         let target_region = self.target_region.unwrap_or_else(default_target_region);
         target_region.validate(CONFIG_FILE, "target_region")?;
@@ -259,7 +269,7 @@ macro_rules! task_config {
             /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
             pub arm_urdf: Option<PathBuf>,
             /// Static obstacles (default: the task's layout).
-            pub obstacles: Option<Vec<Obstacle>>,
+            pub obstacles: Option<Vec<RectObstacle>>,
             /// Region the goal (and object) are sampled in (default: in
             /// front of the arm, behind the corridor).
             pub target_region: Option<Region>,

@@ -1,95 +1,17 @@
-//! Plain geometry of a task: rectangular obstacles and the regions things
-//! are sampled in. The arm is `waymaker-robot`'s [`PlanarArm`], which the
-//! planner's checker and the benchmark scenes use too.
+//! Plain geometry of a task: the regions things are sampled in, and point
+//! distances. The arm is `waymaker-robot`'s [`PlanarArm`] and the obstacles
+//! its [`RectObstacle`], which the planner's checker and the benchmark
+//! scenes use too.
 
 use serde::{Deserialize, Serialize};
-use waymaker_robot::scene::RectObstacle;
 #[cfg(doc)]
-use waymaker_robot::PlanarArm;
+use waymaker_robot::{PlanarArm, RectObstacle};
 
 use waymaker::{Error, Result};
 
 /// Largest number of arm joints the simulator supports (fixed-size scratch
 /// buffers keep the step free of allocations).
 pub const MAX_JOINTS: usize = 16;
-
-/// A static rectangular obstacle.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Obstacle {
-    /// Centre (m).
-    pub center: [f64; 2],
-    /// Half extents along the box axes (m).
-    pub half_extents: [f64; 2],
-    /// Counter-clockwise rotation (rad).
-    #[serde(default)]
-    pub angle: f64,
-}
-
-impl Obstacle {
-    /// An axis-aligned box.
-    pub fn axis_aligned(center: [f64; 2], half_extents: [f64; 2]) -> Self {
-        Self {
-            center,
-            half_extents,
-            angle: 0.0,
-        }
-    }
-
-    /// Signed distance from point `p` to the rectangle (negative inside).
-    pub fn signed_distance(&self, p: [f64; 2]) -> f64 {
-        let (s, c) = self.angle.sin_cos();
-        let dx = p[0] - self.center[0];
-        let dy = p[1] - self.center[1];
-        let lx = c * dx + s * dy;
-        let ly = -s * dx + c * dy;
-        let qx = lx.abs() - self.half_extents[0];
-        let qy = ly.abs() - self.half_extents[1];
-        let outside = (qx.max(0.0).powi(2) + qy.max(0.0).powi(2)).sqrt();
-        outside + qx.max(qy).min(0.0)
-    }
-
-    /// The obstacle in the shared scene format.
-    pub fn to_rect(&self) -> RectObstacle {
-        RectObstacle {
-            center: self.center,
-            half_extents: self.half_extents,
-            angle: self.angle,
-        }
-    }
-
-    /// Corners, counter-clockwise.
-    pub fn corners(&self) -> [[f64; 2]; 4] {
-        let (s, c) = self.angle.sin_cos();
-        let [hx, hy] = self.half_extents;
-        [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| {
-            [
-                self.center[0] + c * x - s * y,
-                self.center[1] + s * x + c * y,
-            ]
-        })
-    }
-
-    /// Checks the obstacle; `field` names it in errors.
-    pub fn validate(&self, file: &str, field: &str) -> Result<()> {
-        let finite = self.center.iter().all(|x| x.is_finite()) && self.angle.is_finite();
-        if !finite {
-            return Err(Error::config(
-                file,
-                field,
-                "centre and angle must be finite numbers",
-            ));
-        }
-        if !self.half_extents.iter().all(|h| h.is_finite() && *h > 0.0) {
-            return Err(Error::config(
-                file,
-                format!("{field}.half_extents"),
-                format!("is {:?}; expected two finite values > 0", self.half_extents),
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// An axis-aligned rectangle `[min, max]` that goals and objects are sampled
 /// in.
@@ -158,21 +80,4 @@ pub fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 /// Euclidean distance of two points.
 pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn signed_distance_of_a_rotated_box() {
-        let b = Obstacle {
-            center: [1.0, 0.0],
-            half_extents: [0.5, 0.1],
-            angle: std::f64::consts::FRAC_PI_2,
-        };
-        assert!((b.signed_distance([1.0, 0.0]) + 0.1).abs() < 1e-12);
-        assert!((b.signed_distance([1.0, 0.7]) - 0.2).abs() < 1e-12);
-        assert!((b.signed_distance([1.3, 0.0]) - 0.2).abs() < 1e-12);
-    }
 }

@@ -28,9 +28,10 @@ pub use config::{
     default_spec, make_task, Pusher2Obs, Pusher4Obs, PusherConfig, Reacher4Obs, ReacherConfig,
     TASK_NAMES,
 };
-pub use geometry::{Obstacle, Region};
+pub use geometry::Region;
 pub use render::{EpisodeFrame, EpisodeRecorder};
 pub use task::{PlanarTask, PushReward, TaskSpec};
+pub use waymaker_robot::RectObstacle;
 pub use world::{ArmWorld, PhysicsSettings};
 
 /// The static planning scene of a named task in the shared scene format

@@ -30,9 +30,10 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use waymaker::{EpisodeRenderer, Error, Result, Simulator};
 
-use crate::geometry::{Obstacle, Region};
+use crate::geometry::Region;
 use crate::task::{Objective, PlanarTask, TaskSpec};
 use waymaker_robot::PlanarArm;
+use waymaker_robot::RectObstacle;
 
 /// The state drawn for one step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -86,7 +87,7 @@ impl EpisodeFrame {
 pub struct EpisodeRecorder {
     dof: usize,
     arm: PlanarArm,
-    obstacles: Vec<Obstacle>,
+    obstacles: Vec<RectObstacle>,
     target_region: Region,
     object_radius: Option<f64>,
     goal_radius: f64,

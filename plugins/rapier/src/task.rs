@@ -43,9 +43,10 @@ use waymaker::{
 use waymaker_robot::checker::PlanarArmChecker;
 use waymaker_robot::scene::PlanningScene;
 
-use crate::geometry::{dist, point_segment_distance, Obstacle, Region, MAX_JOINTS};
+use crate::geometry::{dist, point_segment_distance, Region, MAX_JOINTS};
 use crate::world::{ArmWorld, ObjectSpec, PhysicsSettings};
 use waymaker_robot::PlanarArm;
+use waymaker_robot::RectObstacle;
 
 /// Which reward the pusher uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -138,7 +139,7 @@ pub struct TaskSpec {
     /// The arm.
     pub arm: PlanarArm,
     /// Static obstacles.
-    pub obstacles: Vec<Obstacle>,
+    pub obstacles: Vec<RectObstacle>,
     /// Region the goal (and the object) are sampled in.
     pub target_region: Region,
     /// Nominal initial joint positions.
@@ -176,7 +177,7 @@ impl TaskSpec {
         PlanningScene {
             name: self.name.clone(),
             arm: self.arm.clone(),
-            obstacles: self.obstacles.iter().map(Obstacle::to_rect).collect(),
+            obstacles: self.obstacles.clone(),
             motion_resolution: 0.01,
             time_limit_s: 1.0,
             queries: Vec::new(),
@@ -195,7 +196,7 @@ impl TaskSpec {
 
     fn checker(&self, margin: f64) -> Result<PlanarArmChecker> {
         PlanarArmChecker::builder_for_arm(&self.arm)
-            .obstacles(self.obstacles.iter().map(Obstacle::to_rect))
+            .obstacles(self.obstacles.iter().copied())
             .safety_margin(margin)
             .build()
     }

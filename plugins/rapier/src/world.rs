@@ -23,10 +23,11 @@
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{Obstacle, MAX_JOINTS};
+use crate::geometry::MAX_JOINTS;
 use waymaker::error::require_positive;
 use waymaker::{Error, Result};
 use waymaker_robot::PlanarArm;
+use waymaker_robot::RectObstacle;
 
 /// Physics settings of a task; the defaults are the tuned ones that the
 /// stability tests and the speed benchmark use.
@@ -171,7 +172,7 @@ impl ArmWorld {
     /// any) at `object_xy`.
     pub fn new(
         arm: &PlanarArm,
-        obstacles: &[Obstacle],
+        obstacles: &[RectObstacle],
         object: Option<(ObjectSpec, [f64; 2])>,
         settings: &PhysicsSettings,
         q: &[f64],

@@ -3,11 +3,12 @@
 use rand::{Rng, SeedableRng};
 use waymaker::{SeededRng, Simulator, StateValidityChecker, TaskConfig};
 use waymaker_rapier::config::{default_spec, Pusher4Obs, PusherConfig};
-use waymaker_rapier::geometry::{dist, Obstacle, Region};
+use waymaker_rapier::geometry::{dist, Region};
 use waymaker_rapier::world::{ArmWorld, ObjectSpec, PhysicsSettings};
 use waymaker_rapier::{make_task, PlanarTask, PushReward, TASK_NAMES};
 use waymaker_robot::checker::PlanarArmChecker;
 use waymaker_robot::PlanarArm;
+use waymaker_robot::RectObstacle;
 
 fn exact_checker(task: &PlanarTask, margin: f64) -> PlanarArmChecker {
     obstacle_checker(task, margin, true)
@@ -16,7 +17,7 @@ fn exact_checker(task: &PlanarTask, margin: f64) -> PlanarArmChecker {
 fn obstacle_checker(task: &PlanarTask, margin: f64, self_collision: bool) -> PlanarArmChecker {
     let spec = task.spec();
     PlanarArmChecker::builder_for_arm(&spec.arm)
-        .obstacles(spec.obstacles.iter().map(Obstacle::to_rect))
+        .obstacles(spec.obstacles.iter().copied())
         .safety_margin(margin)
         .self_collision(self_collision)
         .build()
@@ -116,7 +117,10 @@ fn the_obstacles_block_the_straight_sweep_to_the_front() {
 
 fn open_spec() -> waymaker_rapier::TaskSpec {
     let cfg = waymaker_rapier::ReacherConfig {
-        obstacles: Some(vec![Obstacle::axis_aligned([-0.35, -0.35], [0.02, 0.02])]),
+        obstacles: Some(vec![RectObstacle::axis_aligned(
+            [-0.35, -0.35],
+            [0.02, 0.02],
+        )]),
         initial_qpos: Some(vec![0.0; 4]),
         initial_noise: 0.0,
         ..Default::default()
@@ -463,6 +467,26 @@ fn configs_reject_bad_values_naming_the_field() {
     let err = cfg.build().err().expect("substeps = 0 is invalid");
     assert!(err.to_string().contains("physics.substeps"), "{err}");
     assert!(default_spec("pusher-9obs").is_err());
+    // An obstacle is the scene format's rectangle: a degenerate one is
+    // refused (a physics body needs a size), a missing angle is 0.
+    for (obstacle, field) in [
+        (
+            "{ center = [0.3, 0.3], half_extents = [0.0, 0.02] }",
+            "obstacles[0].half_extents",
+        ),
+        (
+            "{ center = [0.3, 0.3], half_extents = [0.02, 0.02], angle = nan }",
+            "obstacles[0]",
+        ),
+    ] {
+        let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
+            &format!("type = \"reacher-4obs\"\nobstacles = [{obstacle}]"),
+            "t.toml",
+        )
+        .unwrap();
+        let err = cfg.build().err().expect("a bad obstacle is refused");
+        assert!(err.to_string().contains(field), "{obstacle}: {err}");
+    }
 }
 
 #[test]

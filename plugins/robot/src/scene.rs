@@ -54,15 +54,26 @@ pub struct PlanarArm {
     pub joint_limits: Vec<[f64; 2]>,
 }
 
-/// A rectangle obstacle.
+/// A rectangle obstacle: the one obstacle type of the planning scenes, the
+/// checker and the rapier tasks.
+///
+/// ```
+/// use waymaker_robot::RectObstacle;
+/// let o: RectObstacle =
+///     serde_json::from_str(r#"{ "center": [1.0, 0.0], "half_extents": [0.5, 0.1] }"#).unwrap();
+/// assert_eq!(o, RectObstacle::axis_aligned([1.0, 0.0], [0.5, 0.1]));
+/// assert!((o.signed_distance([1.0, 0.3]) - 0.2).abs() < 1e-12);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RectObstacle {
-    /// Centre.
+    /// Centre (m).
     pub center: [f64; 2],
-    /// Half width and half height in the rectangle's own frame.
+    /// Half width and half height in the rectangle's own frame (m).
     pub half_extents: [f64; 2],
-    /// Counter-clockwise rotation in radians.
+    /// Counter-clockwise rotation in radians (0, axis-aligned, when left
+    /// out).
+    #[serde(default)]
     pub angle: f64,
 }
 
@@ -212,6 +223,31 @@ impl RectObstacle {
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
         let local = [c * dx + s * dy, -s * dx + c * dy];
         crate::geometry::point_rect_dist2(local, self.half_extents)
+    }
+
+    /// Signed distance from point `p` to the rectangle (negative inside).
+    pub fn signed_distance(&self, p: [f64; 2]) -> f64 {
+        let (s, c) = self.angle.sin_cos();
+        let dx = p[0] - self.center[0];
+        let dy = p[1] - self.center[1];
+        let lx = c * dx + s * dy;
+        let ly = -s * dx + c * dy;
+        let qx = lx.abs() - self.half_extents[0];
+        let qy = ly.abs() - self.half_extents[1];
+        let outside = (qx.max(0.0).powi(2) + qy.max(0.0).powi(2)).sqrt();
+        outside + qx.max(qy).min(0.0)
+    }
+
+    /// Corners, counter-clockwise.
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        let (s, c) = self.angle.sin_cos();
+        let [hx, hy] = self.half_extents;
+        [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| {
+            [
+                self.center[0] + c * x - s * y,
+                self.center[1] + s * x + c * y,
+            ]
+        })
     }
 
     /// Checks the obstacle's numbers; `field` is its path in the file.

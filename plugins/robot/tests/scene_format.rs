@@ -139,3 +139,30 @@ fn path_file_round_trips_and_verifies() {
     let e = PathFile::from_json_file(&path).unwrap_err().to_string();
     assert!(e.contains("paths[1].query"), "{e}");
 }
+
+#[test]
+fn an_obstacle_without_an_angle_is_axis_aligned_and_a_rotated_one_measures_in_its_frame() {
+    let mut v: serde_json::Value = serde_json::from_str(&arm4_text()).unwrap();
+    let first = v["obstacles"][0].clone();
+    v["obstacles"][0].as_object_mut().unwrap().remove("angle");
+    let scene = PlanningScene::from_json_str(&v.to_string(), "no-angle.json").unwrap();
+    let ob = scene.obstacles[0];
+    assert_eq!(ob.angle, 0.0);
+    assert_eq!(ob.center[0], first["center"][0].as_f64().unwrap());
+
+    let rotated = waymaker_robot::RectObstacle {
+        center: [1.0, 0.0],
+        half_extents: [0.5, 0.1],
+        angle: std::f64::consts::FRAC_PI_2,
+    };
+    assert!((rotated.signed_distance([1.0, 0.0]) + 0.1).abs() < 1e-12);
+    assert!((rotated.signed_distance([1.0, 0.7]) - 0.2).abs() < 1e-12);
+    assert!((rotated.signed_distance([1.3, 0.0]) - 0.2).abs() < 1e-12);
+    // The checker's squared distance agrees outside the rectangle.
+    let d2 = rotated.point_dist2([1.3, 0.0]);
+    assert!((d2.sqrt() - 0.2).abs() < 1e-12);
+    let corners = rotated.corners();
+    assert!(corners
+        .iter()
+        .all(|c| rotated.signed_distance(*c).abs() < 1e-12));
+}
