@@ -52,63 +52,68 @@ pub fn default_target_region() -> Region {
     }
 }
 
-/// Parameters shared by every task.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CommonTaskConfig {
-    /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
-    pub arm_urdf: Option<PathBuf>,
-    /// Static obstacles (default: the task's layout).
-    pub obstacles: Option<Vec<RectObstacle>>,
-    /// Region the goal (and object) are sampled in (default: in front of
-    /// the arm, behind the corridor).
-    pub target_region: Option<Region>,
-    /// Nominal initial joint positions (default: pointing back-down,
-    /// `[-2.4, 0, 0, 0]`).
-    pub initial_qpos: Option<Vec<f64>>,
-    /// Uniform noise on each initial joint (rad).
-    pub initial_noise: f64,
-    /// Clearance of the initial arm from obstacles and object (m).
-    pub initial_clearance: f64,
-    /// Episode length in env steps.
-    pub horizon: usize,
-    /// End the episode on success.
-    pub terminate_on_success: bool,
-    /// Velocity limit of planned motions (rad/s).
-    pub max_velocity: f64,
-    /// Acceleration limit of planned motions (rad/s²).
-    pub max_acceleration: f64,
-    /// Clearance demanded by the planner's checker (m; negative tolerates
-    /// penetration).
-    pub planner_safety_margin: f64,
-    /// Penetration (m) the physics can leave the arm in, against an
-    /// obstacle or itself, while it is pressed there by its motors: a
-    /// planner action from such a state first escapes it (the contact-
-    /// tolerant checker allows this much).
-    pub contact_tolerance: f64,
-    /// Physics settings.
-    pub physics: PhysicsSettings,
+/// The parameters every task has, written once: [`CommonTaskConfig`] and
+/// each task's config struct (whose fields must be inline for
+/// `deny_unknown_fields` to work) are generated from this list by the
+/// macro `$callback`, which receives `$own` (the task's own fields) and the
+/// list.
+macro_rules! with_common_task_fields {
+    ($callback:ident! $own:tt) => {
+        $callback! { $own {
+            /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
+            arm_urdf: Option<PathBuf> = None,
+            /// Static obstacles (default: the task's layout).
+            obstacles: Option<Vec<RectObstacle>> = None,
+            /// Region the goal (and object) are sampled in (default: in
+            /// front of the arm, behind the corridor).
+            target_region: Option<Region> = None,
+            /// Nominal initial joint positions (default `[-2.4, 0, 0, 0]`,
+            /// pointing back-down).
+            initial_qpos: Option<Vec<f64>> = None,
+            /// Uniform noise on each initial joint (rad).
+            initial_noise: f64 = 0.1,
+            /// Clearance of the initial arm from obstacles and object (m).
+            initial_clearance: f64 = 0.005,
+            /// Episode length in env steps.
+            horizon: usize = 400,
+            /// End the episode on success.
+            terminate_on_success: bool = true,
+            /// Velocity limit of planned motions (rad/s).
+            max_velocity: f64 = 2.5,
+            /// Acceleration limit of planned motions (rad/s²).
+            max_acceleration: f64 = 40.0,
+            /// Clearance demanded by the planner's checker (m; negative
+            /// tolerates penetration).
+            planner_safety_margin: f64 = -0.002,
+            /// Penetration (m) the physics can leave the arm in, against an
+            /// obstacle or itself, while it is pressed there by its motors:
+            /// a planner action from such a state first escapes it (the
+            /// contact-tolerant checker allows this much).
+            contact_tolerance: f64 = 0.01,
+            /// Physics settings.
+            physics: PhysicsSettings = PhysicsSettings::default(),
+        } }
+    };
 }
 
-impl Default for CommonTaskConfig {
-    fn default() -> Self {
-        Self {
-            arm_urdf: None,
-            obstacles: None,
-            target_region: None,
-            initial_qpos: None,
-            initial_noise: 0.1,
-            initial_clearance: 0.005,
-            horizon: 400,
-            terminate_on_success: true,
-            max_velocity: 2.5,
-            max_acceleration: 40.0,
-            planner_safety_margin: -0.002,
-            contact_tolerance: 0.01,
-            physics: PhysicsSettings::default(),
+/// Generates [`CommonTaskConfig`] from the list.
+macro_rules! common_task_config {
+    ({} { $($(#[$meta:meta])* $field:ident : $ty:ty = $default:expr,)* }) => {
+        /// Parameters shared by every task.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct CommonTaskConfig {
+            $($(#[$meta])* pub $field: $ty,)*
         }
-    }
+
+        impl Default for CommonTaskConfig {
+            fn default() -> Self {
+                Self { $($field: $default,)* }
+            }
+        }
+    };
 }
+
+with_common_task_fields!(common_task_config! {});
 
 const CONFIG_FILE: &str = "<task config>";
 
@@ -260,62 +265,21 @@ impl CommonTaskConfig {
 /// Defines a task config struct: its own fields, then every field of
 /// [`CommonTaskConfig`] inline (so that `deny_unknown_fields` works).
 macro_rules! task_config {
-    ($(#[$meta:meta])* $name:ident { $($(#[$fmeta:meta])* $field:ident : $ty:ty = $default:expr,)* }) => {
+    ({ $(#[$meta:meta])* $name:ident { $($(#[$ometa:meta])* $own:ident : $oty:ty = $odefault:expr,)* } }
+     { $($(#[$cmeta:meta])* $common:ident : $cty:ty = $cdefault:expr,)* }) => {
         $(#[$meta])*
         #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
         #[serde(default, deny_unknown_fields)]
         pub struct $name {
-            $($(#[$fmeta])* pub $field: $ty,)*
-            /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
-            pub arm_urdf: Option<PathBuf>,
-            /// Static obstacles (default: the task's layout).
-            pub obstacles: Option<Vec<RectObstacle>>,
-            /// Region the goal (and object) are sampled in (default: in
-            /// front of the arm, behind the corridor).
-            pub target_region: Option<Region>,
-            /// Nominal initial joint positions (default `[-2.4, 0, 0, 0]`,
-            /// pointing back-down).
-            pub initial_qpos: Option<Vec<f64>>,
-            /// Uniform noise on each initial joint (rad).
-            pub initial_noise: f64,
-            /// Clearance of the initial arm from obstacles and object (m).
-            pub initial_clearance: f64,
-            /// Episode length in env steps.
-            pub horizon: usize,
-            /// End the episode on success.
-            pub terminate_on_success: bool,
-            /// Velocity limit of planned motions (rad/s).
-            pub max_velocity: f64,
-            /// Acceleration limit of planned motions (rad/s²).
-            pub max_acceleration: f64,
-            /// Clearance demanded by the planner's checker (m; negative
-            /// tolerates penetration).
-            pub planner_safety_margin: f64,
-            /// Penetration (m) the physics can leave a pressed arm in; a
-            /// planner action from there escapes it first.
-            pub contact_tolerance: f64,
-            /// Physics settings.
-            pub physics: PhysicsSettings,
+            $($(#[$ometa])* pub $own: $oty,)*
+            $($(#[$cmeta])* pub $common: $cty,)*
         }
 
         impl Default for $name {
             fn default() -> Self {
-                let c = CommonTaskConfig::default();
                 Self {
-                    $($field: $default,)*
-                    arm_urdf: c.arm_urdf,
-                    obstacles: c.obstacles,
-                    target_region: c.target_region,
-                    initial_qpos: c.initial_qpos,
-                    initial_noise: c.initial_noise,
-                    initial_clearance: c.initial_clearance,
-                    horizon: c.horizon,
-                    terminate_on_success: c.terminate_on_success,
-                    max_velocity: c.max_velocity,
-                    max_acceleration: c.max_acceleration,
-                    planner_safety_margin: c.planner_safety_margin,
-                    contact_tolerance: c.contact_tolerance,
-                    physics: c.physics,
+                    $($own: $odefault,)*
+                    $($common: $cdefault,)*
                 }
             }
         }
@@ -323,35 +287,21 @@ macro_rules! task_config {
         impl $name {
             /// The shared parameters.
             pub fn common(&self) -> CommonTaskConfig {
-                CommonTaskConfig {
-                    arm_urdf: self.arm_urdf.clone(),
-                    obstacles: self.obstacles.clone(),
-                    target_region: self.target_region,
-                    initial_qpos: self.initial_qpos.clone(),
-                    initial_noise: self.initial_noise,
-                    initial_clearance: self.initial_clearance,
-                    horizon: self.horizon,
-                    terminate_on_success: self.terminate_on_success,
-                    max_velocity: self.max_velocity,
-                    max_acceleration: self.max_acceleration,
-                    planner_safety_margin: self.planner_safety_margin,
-                    contact_tolerance: self.contact_tolerance,
-                    physics: self.physics.clone(),
-                }
+                CommonTaskConfig { $($common: self.$common.clone(),)* }
             }
         }
     };
 }
 
-task_config! {
+with_common_task_fields!(task_config! {
     /// Configuration of the 4-obstacle Reacher.
     ReacherConfig {
         /// Success distance of the end effector to the goal (m; paper: 0.04).
         success_threshold: f64 = 0.04,
     }
-}
+});
 
-task_config! {
+with_common_task_fields!(task_config! {
     /// Configuration of a Pusher.
     PusherConfig {
         /// Success distance of the object to the goal (m; MoPA-RL: 0.05).
@@ -383,7 +333,7 @@ task_config! {
         /// Success bonus (paper: 150).
         success_bonus: f64 = 150.0,
     }
-}
+});
 
 impl PusherConfig {
     /// The goal-term weight in force (set, or the variant's default).
