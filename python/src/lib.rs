@@ -304,6 +304,37 @@ struct SubStep {
     discounted_reward: f64,
 }
 
+impl VectorEnv {
+    /// The order in which the threads take the environments of one step:
+    /// planner actions first, the longest displacement first, then direct
+    /// steps and resets. The threads take the next environment as they
+    /// finish one, and every environment writes its own slot, so the order
+    /// changes no result; longest first leaves the shortest work for the
+    /// end of the step, when threads would otherwise wait for the slowest.
+    fn longest_first(&self, actions: &Array2<f64>) -> Vec<usize> {
+        let cost: Vec<f64> = shared(&self.envs[0], |s| {
+            let space = s.env.action_space();
+            let dof = s.env.simulator().dof();
+            actions
+                .rows()
+                .into_iter()
+                .zip(&self.needs_reset)
+                .map(|(row, &reset)| {
+                    let action = row.to_vec();
+                    match space.decode(&action, dof) {
+                        _ if reset => 0.0,
+                        (Route::Plan, d) => 1.0 + d.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+                        (Route::Direct, _) => 0.5,
+                    }
+                })
+                .collect()
+        });
+        let mut order: Vec<usize> = (0..cost.len()).collect();
+        order.sort_by(|&a, &b| cost[b].total_cmp(&cost[a]).then(a.cmp(&b)));
+        order
+    }
+}
+
 /// One sub-environment's step of `action`.
 fn sub_step(e: &mut Seeded, action: &[f64]) -> PyResult<SubStep> {
     let step = e.env.step(action).map_err(py_err)?;
@@ -427,11 +458,13 @@ impl VectorEnv {
                 self.action_dim
             )));
         }
+        let order = self.longest_first(&actions);
         let (envs, needs_reset, threads) = (&self.envs, &self.needs_reset, &self.threads);
         let slots: Vec<Mutex<Option<PyResult<SubStep>>>> =
             envs.iter().map(|_| Mutex::new(None)).collect();
         py.detach(|| {
-            threads.for_each_index(n, |i| {
+            threads.for_each_index(n, |k| {
+                let i = order[k];
                 let mut e = envs[i].lock().unwrap_or_else(|p| p.into_inner());
                 let result = if needs_reset[i] {
                     e.reset(None).map(|observation| SubStep {
