@@ -43,12 +43,20 @@ pub fn temporary_sibling(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp"))
 }
 
+/// Where [`replace_dir`] keeps the previous copy of `dir`: `<dir>.old`,
+/// the suffix appended so that `a.b` and `a.c` keep apart.
+fn old_copy(dir: &Path) -> PathBuf {
+    let mut name = dir.as_os_str().to_owned();
+    name.push(".old");
+    PathBuf::from(name)
+}
+
 /// Replaces the directory `dir` by a fully written `staged` directory:
 /// `dir` is moved aside, `staged` renamed into place, and the old copy
 /// removed. If the process dies in between, [`recover_dir`] finds the
 /// intact old copy.
 pub fn replace_dir(staged: &Path, dir: &Path) -> Result<()> {
-    let old = dir.with_extension("old");
+    let old = old_copy(dir);
     if old.exists() {
         std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))?;
     }
@@ -68,7 +76,33 @@ pub fn recover_dir(dir: &Path) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir.to_path_buf())
     } else {
-        let old = dir.with_extension("old");
+        let old = old_copy(dir);
         old.is_dir().then_some(old)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replacing_a_dotted_directory_leaves_its_namesakes_alone() {
+        let root = tempfile::tempdir().unwrap();
+        let (dir, sibling) = (root.path().join("run.v1"), root.path().join("run.v2"));
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::write(dir.join("f"), "old").unwrap();
+        std::fs::create_dir(&sibling).unwrap();
+        std::fs::write(sibling.join("f"), "sibling").unwrap();
+        let staged = root.path().join("staged");
+        std::fs::create_dir(&staged).unwrap();
+        std::fs::write(staged.join("f"), "new").unwrap();
+        replace_dir(&staged, &dir).unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("f")).unwrap(), "new");
+        assert_eq!(
+            std::fs::read_to_string(sibling.join("f")).unwrap(),
+            "sibling"
+        );
+        assert!(!old_copy(&dir).exists() && !staged.exists());
+        assert_eq!(old_copy(&dir), root.path().join("run.v1.old"));
     }
 }

@@ -37,10 +37,26 @@ pub trait Figure {
         DB::ErrorType: 'static;
 }
 
-/// Draws `figure` into `<stem>.png` and `<stem>.svg`; returns both paths.
+/// The two files of a figure: `<stem>.png` and `<stem>.svg`. The suffix is
+/// appended, so a dot in the stem (`approach-0.9-0`) stays; a stem that
+/// already ends in `.png` or `.svg` loses that ending first.
+pub fn figure_paths(stem: &Path) -> [PathBuf; 2] {
+    let stem = match stem.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => stem.with_extension(""),
+        _ => stem.to_path_buf(),
+    };
+    ["png", "svg"].map(|ext| {
+        let mut name = stem.clone().into_os_string();
+        name.push(".");
+        name.push(ext);
+        PathBuf::from(name)
+    })
+}
+
+/// Draws `figure` into `<stem>.png` and `<stem>.svg` ([`figure_paths`]);
+/// returns both paths.
 pub fn save_both(stem: &Path, figure: &impl Figure) -> Result<[PathBuf; 2]> {
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
+    let [png, svg] = figure_paths(stem);
     if let Some(dir) = stem.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -371,4 +387,21 @@ fn plot_err<E: std::error::Error + Send + Sync + 'static>(
     e: DrawingAreaErrorKind<E>,
 ) -> anyhow::Error {
     anyhow::anyhow!("plotting: {e}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dot_in_the_stem_is_kept_and_a_figure_ending_is_not_doubled() {
+        let [png, svg] = figure_paths(Path::new("figs/inspect-approach-0.9-0"));
+        assert_eq!(png, Path::new("figs/inspect-approach-0.9-0.png"));
+        assert_eq!(svg, Path::new("figs/inspect-approach-0.9-0.svg"));
+        let [png, svg] = figure_paths(Path::new("curve.png"));
+        assert_eq!(
+            (png.as_path(), svg.as_path()),
+            (Path::new("curve.png"), Path::new("curve.svg"))
+        );
+    }
 }
