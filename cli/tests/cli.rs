@@ -739,6 +739,24 @@ fn inspect_summarizes_a_run_without_changing_it() {
     .map(|k| p[k].as_u64().unwrap())
     .sum();
     assert_eq!(sum, p["planner_actions"].as_u64().unwrap(), "{p}");
+    // A published run (CSV files only, as scripts/publish-run.sh keeps
+    // them) gives the same summary.
+    let published = dir.path().join("published");
+    std::fs::create_dir(&published).unwrap();
+    for f in ["episodes.csv", "eval.csv", "config.toml"] {
+        std::fs::copy(run.join(f), published.join(f)).unwrap();
+    }
+    let again = waymaker(
+        &["inspect", "published", "--json", "--out", "fig2"],
+        dir.path(),
+    );
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(w["totals"], v["totals"]);
     // Not a run directory: a clear error.
     let out = waymaker(&["inspect", "nowhere"], dir.path());
     assert_eq!(out.status.code(), Some(2));

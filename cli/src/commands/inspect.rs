@@ -1,7 +1,7 @@
 //! `waymaker inspect RUN_DIR`: what a run did, read from its logs without
 //! changing anything in it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use waymaker::counters::DurationHistogram;
@@ -19,7 +19,8 @@ use waymaker_experiment::seed_results::{human_steps, Band};
 /// the run directory only; figures go to `--out`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The run directory (holds `episodes.jsonl` and `eval.jsonl`).
+    /// The run directory (holds `episodes.jsonl` and `eval.jsonl`, or, when
+    /// published, `episodes.csv` and `eval.csv`).
     pub run_dir: PathBuf,
     /// Env steps per block of the over-training table and curves.
     #[arg(long, default_value_t = 50_000)]
@@ -97,24 +98,42 @@ impl Totals {
     }
 }
 
+/// The records of a run's log `stem`: from its JSONL file, or, in a run
+/// published without one (`scripts/publish-run.sh` keeps the CSV files),
+/// from its CSV file.
+fn read_records<T>(dir: &Path, stem: &str, template: &T) -> Result<Vec<T>>
+where
+    T: serde::Serialize + for<'de> serde::Deserialize<'de>,
+{
+    let log = MetricsLog::new(dir, stem);
+    if log.jsonl_path().is_file() {
+        let path = log.jsonl_path().display().to_string();
+        return log.read().with_context(|| format!("reading {path}"));
+    }
+    if log.csv_path().is_file() {
+        let path = log.csv_path().display().to_string();
+        return log
+            .read_csv(template)
+            .with_context(|| format!("reading {path}"));
+    }
+    if stem == "eval" {
+        return Ok(Vec::new());
+    }
+    super::usage(format!(
+        "{}: no {stem}.jsonl or {stem}.csv; expected a run directory written by `waymaker train` \
+         (or published by scripts/publish-run.sh)",
+        dir.display()
+    ))
+}
+
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     if args.block == 0 {
         return super::usage("--block: expected a number of env steps > 0");
     }
     let dir = &args.run_dir;
-    if !dir.join("episodes.jsonl").is_file() {
-        return super::usage(format!(
-            "{}: no episodes.jsonl; expected a run directory written by `waymaker train`",
-            dir.display()
-        ));
-    }
-    let episodes: Vec<EpisodeRecord> = MetricsLog::new(dir, "episodes")
-        .read()
-        .with_context(|| format!("reading {}", dir.join("episodes.jsonl").display()))?;
-    let evals: Vec<EvalRecord> = MetricsLog::new(dir, "eval")
-        .read()
-        .with_context(|| format!("reading {}", dir.join("eval.jsonl").display()))?;
+    let episodes: Vec<EpisodeRecord> = read_records(dir, "episodes", &EpisodeRecord::default())?;
+    let evals: Vec<EvalRecord> = read_records(dir, "eval", &EvalRecord::default())?;
     let mut all = Totals::default();
     let mut blocks: Vec<(u64, Totals)> = Vec::new();
     for e in &episodes {

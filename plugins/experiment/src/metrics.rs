@@ -73,7 +73,7 @@ impl Serialize for MetricMeans {
 }
 
 /// One training episode.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
     /// Episode index (0-based).
     pub episode: u64,
@@ -333,6 +333,113 @@ impl MetricsLog {
     /// Reads every record back from the JSONL file.
     pub fn read<T: for<'de> Deserialize<'de>>(&self) -> Result<Vec<T>> {
         read_jsonl(&self.jsonl)
+    }
+
+    /// Reads every record back from the CSV file, for a log whose JSONL is
+    /// not kept (a run published with `scripts/publish-run.sh`): each row
+    /// is put back into the shape of `template`, a record of the same type
+    /// (its nested objects say which `outer_inner` columns belong together;
+    /// an empty map, such as the task metrics, takes the columns under its
+    /// prefix that no named field claims; an empty cell is a value the
+    /// record did not have).
+    pub fn read_csv<T: Serialize + for<'de> Deserialize<'de>>(
+        &self,
+        template: &T,
+    ) -> Result<Vec<T>> {
+        let path = &self.csv;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let shape = serde_json::to_value(template)
+            .map_err(|e| Error::InvalidInput(format!("metrics record: {e}")))?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let mut out = Vec::new();
+        for (i, line) in lines.enumerate() {
+            let bad =
+                |m: String| Error::model(path.display().to_string(), format!("line {}", i + 2), m);
+            let cells: Vec<&str> = line.split(',').collect();
+            if cells.len() != header.len() {
+                return Err(bad(format!(
+                    "{} cells for {} columns",
+                    cells.len(),
+                    header.len()
+                )));
+            }
+            let mut row: BTreeMap<String, String> = header
+                .iter()
+                .zip(&cells)
+                .filter(|(_, c)| !c.is_empty())
+                .map(|(h, c)| (h.to_string(), c.to_string()))
+                .collect();
+            let value = unflatten("", &shape, &mut row);
+            out.push(serde_json::from_value(value).map_err(|e| bad(e.to_string()))?);
+        }
+        Ok(out)
+    }
+}
+
+/// The inverse of [`flatten_columns`] for one row: the value of the shape
+/// `shape` at `prefix`, taking its columns out of `row`. Named fields are
+/// read before empty maps, so that a map takes only what is left under its
+/// prefix.
+fn unflatten(
+    prefix: &str,
+    shape: &serde_json::Value,
+    row: &mut BTreeMap<String, String>,
+) -> serde_json::Value {
+    use serde_json::Value;
+    let key = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}_{k}")
+        }
+    };
+    match shape {
+        Value::Object(fields) if !fields.is_empty() => {
+            let mut out = serde_json::Map::new();
+            let (maps, named): (Vec<_>, Vec<_>) = fields
+                .iter()
+                .partition(|(_, v)| v.as_object().is_some_and(|m| m.is_empty()));
+            for (k, v) in named.into_iter().chain(maps) {
+                let value = unflatten(&key(k), v, row);
+                if !value.is_null() {
+                    out.insert(k.clone(), value);
+                }
+            }
+            Value::Object(out)
+        }
+        Value::Object(_) => {
+            let head = format!("{prefix}_");
+            let names: Vec<String> = row
+                .keys()
+                .filter(|k| k.starts_with(&head))
+                .cloned()
+                .collect();
+            let map = names
+                .into_iter()
+                .filter_map(|name| {
+                    let cell = row.remove(&name)?;
+                    Some((
+                        name[head.len()..].to_string(),
+                        cell_value(&cell, &Value::Null),
+                    ))
+                })
+                .collect();
+            Value::Object(map)
+        }
+        leaf => row
+            .remove(prefix)
+            .map_or(Value::Null, |cell| cell_value(&cell, leaf)),
+    }
+}
+
+/// One CSV cell as the JSON value it was written from (`like` says whether
+/// a text cell is a string).
+fn cell_value(cell: &str, like: &serde_json::Value) -> serde_json::Value {
+    match like {
+        serde_json::Value::String(_) => serde_json::Value::String(cell.to_string()),
+        _ => serde_json::from_str(cell)
+            .unwrap_or_else(|_| serde_json::Value::String(cell.to_string())),
     }
 }
 

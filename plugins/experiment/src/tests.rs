@@ -350,3 +350,53 @@ fn the_resolved_config_reads_back_as_the_same_experiment() {
     let again = ExperimentConfig::from_toml_str(&text, "resolved.toml").unwrap();
     assert_eq!(again.to_toml_string().unwrap(), text);
 }
+
+#[test]
+fn a_published_run_reads_its_records_back_from_the_csv_files() {
+    let dir = tempfile::tempdir().unwrap();
+    Trainer::new(config(), 3, dir.path())
+        .unwrap()
+        .run(&mut ())
+        .unwrap();
+    let episodes = MetricsLog::new(dir.path(), "episodes");
+    let from_jsonl: Vec<EpisodeRecord> = episodes.read().unwrap();
+    let from_csv = episodes.read_csv(&EpisodeRecord::default()).unwrap();
+    assert_eq!(from_csv, from_jsonl);
+    assert!(!from_csv[0].task_at_end.is_empty());
+    let evals = MetricsLog::new(dir.path(), "eval");
+    let from_jsonl: Vec<EvalRecord> = evals.read().unwrap();
+    assert_eq!(evals.read_csv(&EvalRecord::default()).unwrap(), from_jsonl);
+}
+
+#[test]
+fn csv_records_keep_statistics_that_appear_later_and_refuse_a_torn_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = MetricsLog::new(dir.path(), "episodes");
+    let mut early = EpisodeRecord {
+        env_steps: 400,
+        planner_ratio: 0.25,
+        ..EpisodeRecord::default()
+    };
+    early
+        .task_at_end
+        .insert("object_goal_distance".into(), 0.125);
+    let mut late = early.clone();
+    late.episode = 1;
+    late.agent.insert("alpha".into(), 0.5);
+    late.agent.insert("q_mean".into(), -3.0e-7);
+    log.append(&early).unwrap();
+    log.append(&late).unwrap();
+    let rows = log.read_csv(&EpisodeRecord::default()).unwrap();
+    assert_eq!(rows, vec![early, late]);
+    let mut text = std::fs::read_to_string(log.csv_path()).unwrap();
+    text.push_str("2,800\n");
+    std::fs::write(log.csv_path(), text).unwrap();
+    let err = log
+        .read_csv(&EpisodeRecord::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("episodes.csv") && err.contains("line 4"),
+        "{err}"
+    );
+}
