@@ -323,7 +323,7 @@ impl VectorEnv {
                     let action = row.to_vec();
                     match space.decode(&action, dof) {
                         _ if reset => 0.0,
-                        (Route::Plan, d) => 1.0 + d.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+                        (Route::Plan, d) => 1.0 + waymaker::space::linf_norm(&d),
                         (Route::Direct, _) => 0.5,
                     }
                 })

@@ -83,6 +83,16 @@ impl CsvTable {
         self.rows.is_empty()
     }
 
+    /// Each row as `(column, cell)` pairs in the header's order.
+    pub fn rows(&self) -> impl Iterator<Item = impl Iterator<Item = (&str, &str)>> {
+        self.rows.iter().map(|row| {
+            self.header
+                .iter()
+                .map(String::as_str)
+                .zip(row.iter().map(String::as_str))
+        })
+    }
+
     /// Whether the file has a column `name`.
     pub fn has_column(&self, name: &str) -> bool {
         self.header.iter().any(|h| h == name)

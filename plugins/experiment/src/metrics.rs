@@ -9,6 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use waymaker::{Error, Result};
 
+use crate::CsvTable;
+
 /// Named task measurements of one state, by name (see
 /// [`Simulator::task_metrics`](waymaker::Simulator::task_metrics)).
 pub type TaskMetrics = BTreeMap<String, f64>;
@@ -346,34 +348,27 @@ impl MetricsLog {
         &self,
         template: &T,
     ) -> Result<Vec<T>> {
-        let path = &self.csv;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let table = CsvTable::read(&self.csv)?;
         let shape = serde_json::to_value(template)
             .map_err(|e| Error::InvalidInput(format!("metrics record: {e}")))?;
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-        let mut out = Vec::new();
-        for (i, line) in lines.enumerate() {
-            let bad =
-                |m: String| Error::model(path.display().to_string(), format!("line {}", i + 2), m);
-            let cells: Vec<&str> = line.split(',').collect();
-            if cells.len() != header.len() {
-                return Err(bad(format!(
-                    "{} cells for {} columns",
-                    cells.len(),
-                    header.len()
-                )));
-            }
-            let mut row: BTreeMap<String, String> = header
-                .iter()
-                .zip(&cells)
-                .filter(|(_, c)| !c.is_empty())
-                .map(|(h, c)| (h.to_string(), c.to_string()))
-                .collect();
-            let value = unflatten("", &shape, &mut row);
-            out.push(serde_json::from_value(value).map_err(|e| bad(e.to_string()))?);
-        }
-        Ok(out)
+        table
+            .rows()
+            .enumerate()
+            .map(|(i, cells)| {
+                let mut row: BTreeMap<String, String> = cells
+                    .filter(|(_, c)| !c.is_empty())
+                    .map(|(h, c)| (h.to_string(), c.to_string()))
+                    .collect();
+                let value = unflatten("", &shape, &mut row);
+                serde_json::from_value(value).map_err(|e| {
+                    Error::model(
+                        table.path().display().to_string(),
+                        format!("line {}", i + 2),
+                        e.to_string(),
+                    )
+                })
+            })
+            .collect()
     }
 }
 
