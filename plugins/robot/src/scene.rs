@@ -219,19 +219,20 @@ impl RectObstacle {
     /// assert!((ob.point_dist2([0.0, 0.0]) - 0.25).abs() < 1e-15);
     /// ```
     pub fn point_dist2(&self, p: [f64; 2]) -> f64 {
+        crate::geometry::point_rect_dist2(self.local_point(p), self.half_extents)
+    }
+
+    /// Point `p` in the rectangle's own frame (centre at the origin, axes
+    /// along its sides).
+    fn local_point(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.angle.sin_cos();
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
-        let local = [c * dx + s * dy, -s * dx + c * dy];
-        crate::geometry::point_rect_dist2(local, self.half_extents)
+        [c * dx + s * dy, -s * dx + c * dy]
     }
 
     /// Signed distance from point `p` to the rectangle (negative inside).
     pub fn signed_distance(&self, p: [f64; 2]) -> f64 {
-        let (s, c) = self.angle.sin_cos();
-        let dx = p[0] - self.center[0];
-        let dy = p[1] - self.center[1];
-        let lx = c * dx + s * dy;
-        let ly = -s * dx + c * dy;
+        let [lx, ly] = self.local_point(p);
         let qx = lx.abs() - self.half_extents[0];
         let qy = ly.abs() - self.half_extents[1];
         let outside = (qx.max(0.0).powi(2) + qy.max(0.0).powi(2)).sqrt();
