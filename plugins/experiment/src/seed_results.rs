@@ -412,9 +412,10 @@ pub fn mean_std_band(
 }
 
 /// The budgets of the summary table that a run of `longest` env steps
-/// reaches: 100k, 200k, 300k and 1M where reached, else the run's end.
+/// reaches: 100k, 200k, 300k, 500k (where MoPA-RL reports its 2-D pusher)
+/// and 1M where reached, else the run's end.
 fn budgets(longest: f64) -> Vec<f64> {
-    let mut b: Vec<f64> = [1e5, 2e5, 3e5, 1e6]
+    let mut b: Vec<f64> = [1e5, 2e5, 3e5, 5e5, 1e6]
         .into_iter()
         .filter(|&x| x <= longest + 1e-9)
         .collect();
@@ -464,10 +465,16 @@ pub fn summary_table(tasks: &[TaskRuns], block: f64) -> String {
                 };
                 let s = at(CurveKind::StochasticByEnvSteps);
                 let d = at(CurveKind::DeterministicByEnvSteps);
+                // Only some seeds went on this far: say over how many.
+                let seeds = if s.len() < c.runs.len() {
+                    format!(" ({}/{} seeds)", s.len(), c.runs.len())
+                } else {
+                    String::new()
+                };
                 out += &if s.is_empty() {
                     " – |".to_string()
                 } else {
-                    format!(" {} ({}) |", pm(&s, 2), pm(&d, 2))
+                    format!(" {} ({}){seeds} |", pm(&s, 2), pm(&d, 2))
                 };
             }
             for level in [0.5, 0.8] {
@@ -547,6 +554,44 @@ mod tests {
         let band = mean_std_band("x", 0, &[a, b], (0.0, 1.0));
         let mid = band.points.iter().find(|p| p.0 == 5.0).unwrap();
         assert!((mid.1 - 0.25).abs() < 1e-12 && (mid.3 - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn budgets_are_the_milestones_the_longest_run_reaches() {
+        assert_eq!(budgets(5e4), vec![5e4]);
+        assert_eq!(budgets(3e5), vec![1e5, 2e5, 3e5]);
+        assert_eq!(budgets(500_051.0), vec![1e5, 2e5, 3e5, 5e5]);
+        assert_eq!(budgets(1e6), vec![1e5, 2e5, 3e5, 5e5, 1e6]);
+        assert!(budgets(0.0).is_empty());
+    }
+
+    #[test]
+    fn a_budget_only_some_seeds_reached_names_how_many() {
+        let run = |end: f64, success: f64| SeedRun {
+            eval: EvalCurve {
+                env_steps: vec![0.0, end],
+                policy_interactions: vec![0.0, end],
+                stochastic: vec![0.0, success],
+                deterministic: vec![0.0, success],
+            },
+            training: None,
+        };
+        let tasks = [TaskRuns {
+            title: "t".into(),
+            configs: vec![ConfigRuns {
+                name: "c".into(),
+                colour: 0,
+                runs: vec![run(5e5, 0.6), run(3e5, 0.3)],
+            }],
+        }];
+        let table = summary_table(&tasks, 1e4);
+        let row = table.lines().nth(2).unwrap();
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        // task, config, seeds, then 100k, 200k, 300k and 500k.
+        // At 300k the longer run is interpolated: 0.36 and 0.30.
+        assert_eq!(cells[6], "0.33 ± 0.03 (0.33 ± 0.03)");
+        assert_eq!(cells[7], "0.60 ± 0.00 (0.60 ± 0.00) (1/2 seeds)");
+        assert!(table.lines().next().unwrap().contains("success @ 500k"));
     }
 
     #[test]
