@@ -1,7 +1,8 @@
 //! `waymaker bench sac`: SAC gradient updates per second, one JSON line per
 //! hidden size (keys `hidden`, `batch`, `updates_per_s`, `gflops_per_s`,
-//! `device`, plus the median, the FLOP counts, the thread count and the
-//! in-process naive autograd reference).
+//! `device`, plus the median, the FLOP counts, the thread count, the
+//! in-process naive autograd reference and, with `--checkpoint`, the
+//! trained agent measured and its subnormal Adam moments).
 
 use waymaker_bench::sac::{sac_benchmark, BenchOptions};
 use waymaker_sac::DeviceChoice;
@@ -36,6 +37,12 @@ pub struct Args {
     /// Skip the naive autograd reference.
     #[arg(long)]
     pub no_reference: bool,
+    /// Measure a trained agent instead of random ones: a run directory or
+    /// its `checkpoint/agent/` (dimensions, widths and batch size come from
+    /// the checkpoint; `--hidden`, `--obs-dim`, `--action-dim` and `--batch`
+    /// are not used).
+    #[arg(long, value_name = "DIR")]
+    pub checkpoint: Option<std::path::PathBuf>,
 }
 
 /// Runs the benchmark and prints one JSON line per hidden size.
@@ -65,6 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         seconds_per_repeat: args.seconds,
         repeats: args.repeats,
         reference: !args.no_reference,
+        checkpoint: args.checkpoint,
     };
     for result in sac_benchmark(&opts)? {
         println!("{}", serde_json::to_string(&result)?);

@@ -8,9 +8,17 @@
 //! process and interleaved with it, so that the speed-up holds on a noisy
 //! machine.
 //!
+//! With [`BenchOptions::checkpoint`] the agent is instead a trained one,
+//! restored from a training checkpoint with its replay buffer and Adam
+//! state, so that the figure is what a long run spends on each update (a
+//! fresh agent's state can be faster: subnormal Adam moments, which only
+//! accumulate over training, once cost a trained agent a quarter of its
+//! update time).
+//!
 //! `gflops_per_s` counts the matmul FLOPs this implementation performs per
 //! update, as [`waymaker_sac::flops_per_update`] counts them.
 
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
@@ -45,6 +53,12 @@ pub struct BenchOptions {
     pub repeats: usize,
     /// Also time the naive autograd reference.
     pub reference: bool,
+    /// A training checkpoint to measure instead of random agents: a
+    /// directory holding `sac_checkpoint.bin`, or a run directory (its
+    /// `checkpoint/agent/`). Dimensions, widths and batch size are then
+    /// the checkpoint's, and `hidden`, `obs_dim`, `action_dim` and `batch`
+    /// are not used.
+    pub checkpoint: Option<PathBuf>,
 }
 
 impl Default for BenchOptions {
@@ -59,6 +73,7 @@ impl Default for BenchOptions {
             seconds_per_repeat: 1.0,
             repeats: 5,
             reference: true,
+            checkpoint: None,
         }
     }
 }
@@ -66,7 +81,8 @@ impl Default for BenchOptions {
 /// One line of the benchmark.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BenchResult {
-    /// Hidden layer widths.
+    /// Hidden layer widths (the critics'; the FLOP counts assume the
+    /// actor's are the same, as in every preset).
     pub hidden: Vec<usize>,
     /// Minibatch size.
     pub batch: usize,
@@ -90,6 +106,11 @@ pub struct BenchResult {
     pub reference_updates_per_s: Option<f64>,
     /// `updates_per_s / reference_updates_per_s`.
     pub speedup_vs_reference: Option<f64>,
+    /// The checkpoint measured (`None`: a random agent).
+    pub checkpoint: Option<String>,
+    /// Adam moments that were subnormal when the agent was built (see
+    /// [`Sac::subnormal_adam_moments`]).
+    pub subnormal_adam_moments: usize,
 }
 
 fn filled_agent(opts: &BenchOptions, hidden: &[usize]) -> Result<Sac> {
@@ -136,11 +157,48 @@ fn rate(seconds: f64, mut step: impl FnMut() -> Result<()>) -> Result<f64> {
     }
 }
 
-/// Runs the benchmark; one result per hidden size.
+/// The checkpoint directory `path` names: itself when it holds
+/// `sac_checkpoint.bin`, else a run directory's `checkpoint/agent/`.
+fn checkpoint_dir(path: &Path) -> Result<PathBuf> {
+    let file = waymaker_sac::checkpoint::CHECKPOINT_FILE;
+    let in_run = path.join("checkpoint").join("agent");
+    if path.join(file).is_file() {
+        Ok(path.to_path_buf())
+    } else if in_run.join(file).is_file() {
+        Ok(in_run)
+    } else {
+        Err(waymaker::Error::InvalidInput(format!(
+            "{}: expected a directory holding {file} or a run directory with checkpoint/agent/{file}",
+            path.display()
+        )))
+    }
+}
+
+/// Runs the benchmark; one result per hidden size, or one for the
+/// checkpoint.
 pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
     let mut results = Vec::new();
-    for hidden in &opts.hidden {
-        let mut sac = filled_agent(opts, hidden)?;
+    let agents: Vec<Option<&Vec<usize>>> = match &opts.checkpoint {
+        Some(_) => vec![None],
+        None => opts.hidden.iter().map(Some).collect(),
+    };
+    for hidden in agents {
+        let (mut sac, checkpoint) = match (hidden, &opts.checkpoint) {
+            (Some(hidden), _) => (filled_agent(opts, hidden)?, None),
+            (None, Some(path)) => {
+                let dir = checkpoint_dir(path)?;
+                let sac = Sac::from_checkpoint(&dir, Some(opts.device), opts.threads)?;
+                (sac, Some(dir.display().to_string()))
+            }
+            (None, None) => unreachable!("one agent per hidden size without a checkpoint"),
+        };
+        let subnormal_adam_moments = sac.subnormal_adam_moments();
+        let hidden = sac.config().critic_hidden.clone();
+        let (obs_dim, action_dim, batch) = (
+            sac.observation_dim(),
+            sac.action_dim(),
+            sac.config().batch_size,
+        );
         let mut naive = opts.reference.then(|| NaiveSac::from_agent(&sac));
         sac.train_steps(20)?;
         if let Some(n) = naive.as_mut() {
@@ -163,12 +221,11 @@ pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         // the final update reads its metrics back: a check that it is finite
         sac.train_steps(1)?;
         let best = max(ours.iter().copied());
-        let (flops, sb3_flops) =
-            flops_per_update(opts.obs_dim, opts.action_dim, hidden, opts.batch);
+        let (flops, sb3_flops) = flops_per_update(obs_dim, action_dim, &hidden, batch);
         let reference = (!theirs.is_empty()).then(|| max(theirs.iter().copied()));
         results.push(BenchResult {
-            hidden: hidden.clone(),
-            batch: opts.batch,
+            hidden,
+            batch,
             updates_per_s: best,
             updates_per_s_median: upper_median(&mut ours.clone()).expect("one repeat or more"),
             gflops_per_s: best * flops / 1e9,
@@ -182,6 +239,8 @@ pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
             repeats: ours.len(),
             reference_updates_per_s: reference,
             speedup_vs_reference: reference.map(|r| best / r),
+            checkpoint,
+            subnormal_adam_moments,
         });
     }
     Ok(results)

@@ -3,6 +3,16 @@
 //! libtorch ops of the textbook form each stream the whole buffer and
 //! allocate three temporaries, which cost as much as a tenth of an update
 //! at 256x256), and a handful of vectorized libtorch calls elsewhere.
+//!
+//! Moments that decay below the smallest normal `f32` are set to zero, as
+//! PyTorch's `torch.set_flush_denormal(True)` would do. The moments of a
+//! parameter whose gradient stays zero (a dead ReLU unit's weights) decay
+//! geometrically, and in round-to-nearest they stop decaying a few units
+//! above zero, as subnormal numbers, for ever. Their exact values tend to
+//! zero, so zero is the closer result; and every vector instruction that
+//! reads or writes a subnormal costs a microcode assist of about a hundred
+//! cycles on x86: after a few hundred thousand updates about 5 % of the
+//! moments were stuck there and the Adam loop took a quarter of an update.
 
 use tch::{Device, Kind, Tensor};
 
@@ -54,9 +64,9 @@ impl FlatAdam {
     }
 
     /// One Adam step: `m = beta1 m + (1 - beta1) g`, `v = beta2 v + (1 -
-    /// beta2) g^2`, `params -= lr m_hat / (sqrt(v_hat) + eps)` with the
-    /// bias-corrected moments `m_hat = m / (1 - beta1^t)`, `v_hat = v / (1 -
-    /// beta2^t)`.
+    /// beta2) g^2` (each set to zero below the smallest normal `f32`),
+    /// `params -= lr m_hat / (sqrt(v_hat) + eps)` with the bias-corrected
+    /// moments `m_hat = m / (1 - beta1^t)`, `v_hat = v / (1 - beta2^t)`.
     pub fn step(&mut self, params: &mut Tensor, grads: &Tensor) {
         match self.host_step(params, grads) {
             Some(step) => {
@@ -103,6 +113,7 @@ impl FlatAdam {
             groups: self.groups.clone(),
             bias1,
             w1: (1.0 - self.beta1) as f32,
+            beta2: self.beta2 as f32,
             w2: (1.0 - self.beta2) as f32,
             inv_sqrt_bias2: (1.0 / bias2.sqrt()) as f32,
             eps: self.eps as f32,
@@ -113,7 +124,12 @@ impl FlatAdam {
     fn step_tensors(&mut self, params: &mut Tensor, grads: &Tensor) {
         let (bias1, bias2) = self.bias_corrections();
         let _ = self.m.lerp_(grads, 1.0 - self.beta1);
-        let _ = self.v.lerp_(&grads.square(), 1.0 - self.beta2);
+        let _ = self.v.g_mul_scalar_(self.beta2);
+        let _ = self.v.g_add_(&(grads.square() * (1.0 - self.beta2)));
+        for moment in [&mut self.m, &mut self.v] {
+            let subnormal = moment.abs().lt(f64::from(f32::MIN_POSITIVE));
+            let _ = moment.masked_fill_(&subnormal, 0.0);
+        }
         let mut denom = self.v.sqrt();
         let _ = denom.g_div_scalar_(bias2.sqrt());
         let _ = denom.g_add_scalar_(self.eps);
@@ -142,6 +158,7 @@ pub(crate) struct HostStep {
     groups: Vec<Group>,
     bias1: f64,
     w1: f32,
+    beta2: f32,
     w2: f32,
     inv_sqrt_bias2: f32,
     eps: f32,
@@ -154,9 +171,13 @@ unsafe impl Send for HostStep {}
 unsafe impl Sync for HostStep {}
 
 impl HostStep {
-    /// Applies the step to group `group`: `m += (1 - beta1) (g - m)`, `v +=
-    /// (1 - beta2) (g^2 - v)`, `p -= lr / (1 - beta1^t) m / (sqrt(v) /
-    /// sqrt(1 - beta2^t) + eps)`, one fused loop.
+    /// Applies the step to group `group`: `m += (1 - beta1) (g - m)`, `v =
+    /// beta2 v + (1 - beta2) g^2` (PyTorch's `lerp_` and `mul_().addcmul_()`;
+    /// the second form, unlike `v += (1 - beta2) (g^2 - v)`, forms no
+    /// subnormal product while `v` decays through the smallest normal
+    /// numbers), each moment set to zero below the smallest normal `f32`,
+    /// then `p -= lr / (1 - beta1^t) m / (sqrt(v) / sqrt(1 - beta2^t) +
+    /// eps)`, one fused loop.
     ///
     /// # Safety
     /// No other thread may apply the same group at the same time, and no
@@ -171,12 +192,24 @@ impl HostStep {
             std::slice::from_raw_parts_mut(self.v.add(start), len),
         );
         let step_size = (g.lr / self.bias1) as f32;
-        let (w1, w2, inv_sqrt_bias2, eps) = (self.w1, self.w2, self.inv_sqrt_bias2, self.eps);
+        let (w1, beta2, w2) = (self.w1, self.beta2, self.w2);
+        let (inv_sqrt_bias2, eps) = (self.inv_sqrt_bias2, self.eps);
         for (((p, &g), m), v) in p.iter_mut().zip(grad).zip(m).zip(v) {
-            *m += w1 * (g - *m);
-            *v += w2 * (g * g - *v);
+            *m = flush_subnormal(*m + w1 * (g - *m));
+            *v = flush_subnormal(beta2 * *v + w2 * (g * g));
             *p -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + eps);
         }
+    }
+}
+
+/// `x`, or zero when `x` is subnormal (branch-free, so the loop above
+/// stays vectorized).
+#[inline(always)]
+fn flush_subnormal(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE {
+        0.0
+    } else {
+        x
     }
 }
 
@@ -222,6 +255,69 @@ mod tests {
             let diff = f64::try_from((x - y).abs().max()).unwrap();
             let scale = f64::try_from(y.abs().max()).unwrap();
             assert!(diff <= 1e-6 * scale, "host {x:?} vs ops {y:?}: {diff}");
+        }
+    }
+
+    /// Moments whose gradient has become zero decay to exactly zero, on
+    /// both paths, instead of stopping at a subnormal value (in
+    /// round-to-nearest `0.999 v` rounds back to `v` a few units above zero),
+    /// and subnormal moments from an older checkpoint are cleared by the
+    /// next step.
+    #[test]
+    fn moments_of_a_zero_gradient_decay_to_zero_not_to_subnormals() {
+        let n = 64i64;
+        let groups = vec![Group {
+            start: 0,
+            len: n,
+            lr: 3e-4,
+        }];
+        let zero = Tensor::zeros([n], (Kind::Float, Device::Cpu));
+        let subnormal = |t: &Tensor| {
+            let host: Vec<f32> = Vec::try_from(t).unwrap();
+            host.iter()
+                .filter(|x| **x != 0.0 && x.abs() < f32::MIN_POSITIVE)
+                .count()
+        };
+        for host_loop in [true, false] {
+            let mut params = Tensor::ones([n], (Kind::Float, Device::Cpu));
+            let mut adam = FlatAdam::new(&params, groups.clone(), 0.9, 0.999, 1e-8);
+            // Small normal moments, as a dead unit's weights have shortly
+            // before their gradient became zero; the second moment needs
+            // about 2,300 steps of 0.999 to pass below the normal range.
+            let _ = adam.m.fill_(1e-36);
+            let _ = adam.v.fill_(1e-37);
+            let _ = adam.v.narrow(0, 0, 8).fill_(1e-40);
+            let step = |adam: &mut FlatAdam, params: &mut Tensor| {
+                if host_loop {
+                    adam.step(params, &zero);
+                } else {
+                    adam.step += 1;
+                    adam.step_tensors(params, &zero);
+                }
+            };
+            step(&mut adam, &mut params);
+            assert_eq!(
+                subnormal(&adam.v),
+                0,
+                "a subnormal moment is cleared at once"
+            );
+            for _ in 0..5_000 {
+                step(&mut adam, &mut params);
+            }
+            for (name, moment) in [("m", &adam.m), ("v", &adam.v)] {
+                assert_eq!(
+                    subnormal(moment),
+                    0,
+                    "host loop {host_loop}: {name} {moment:?}"
+                );
+                let largest = f64::try_from(moment.abs().max()).unwrap();
+                assert_eq!(largest, 0.0, "host loop {host_loop}: {name} decays to zero");
+            }
+            let moved = f64::try_from((&params - 1.0).abs().max()).unwrap();
+            assert!(
+                moved < 1e-6,
+                "parameters with no gradient hardly move ({moved})"
+            );
         }
     }
 }

@@ -318,6 +318,41 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
     Ok(())
 }
 
+impl Sac {
+    /// The agent saved in `dir/sac_checkpoint.bin`, built from the
+    /// configuration and dimensions its header records and restored with
+    /// everything it holds (parameters, Adam's moments, target critics,
+    /// replay buffer, counters, generator), to run on `device` with
+    /// `num_threads` threads (`None`: the saved choice). For continuing
+    /// or measuring a trained agent without its run's configuration file.
+    ///
+    /// ```no_run
+    /// use std::path::Path;
+    /// let mut sac = waymaker_sac::Sac::from_checkpoint(Path::new("runs/x/0/checkpoint/agent"), None, None)?;
+    /// sac.train_steps(10)?;
+    /// # Ok::<(), waymaker::Error>(())
+    /// ```
+    pub fn from_checkpoint(
+        dir: &Path,
+        device: Option<crate::DeviceChoice>,
+        num_threads: Option<usize>,
+    ) -> Result<Sac> {
+        let (header, _, path) =
+            read_header::<Header<CheckpointLayout>>(dir, CHECKPOINT_FILE, MAGIC)?;
+        let mut config = header.config;
+        if let Some(device) = device {
+            config.device = device;
+        }
+        if num_threads.is_some() {
+            config.num_threads = num_threads;
+        }
+        let mut sac = Sac::new(config, header.observation_dim, header.action_dim, 0)
+            .map_err(|e| ckpt_err(&path, format!("the saved agent cannot be built: {e}")))?;
+        load(&mut sac, dir)?;
+        Ok(sac)
+    }
+}
+
 /// Restores the policy (actor and temperature) from `dir/sac_policy.bin`,
 /// with the generator state and counters it was saved with; the critics,
 /// optimizer state and replay buffer are left as they are. The agent is

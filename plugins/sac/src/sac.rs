@@ -253,6 +253,18 @@ impl Sac {
         host(&self.params)
     }
 
+    /// How many of Adam's first and second moments are subnormal floats
+    /// (nonzero, below `f32::MIN_POSITIVE`): zero for this build's updates,
+    /// which flush them, and a diagnostic of older checkpoints, where they
+    /// slowed every update.
+    pub fn subnormal_adam_moments(&self) -> usize {
+        [&self.adam.m, &self.adam.v]
+            .iter()
+            .flat_map(|t| host(t))
+            .filter(|x| *x != 0.0 && x.abs() < f32::MIN_POSITIVE)
+            .count()
+    }
+
     /// The target critics' parameters, laid out like the critic part of
     /// [`Sac::parameters`].
     pub fn target_parameters(&self) -> Vec<f32> {

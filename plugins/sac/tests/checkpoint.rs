@@ -50,6 +50,31 @@ fn save_load_gives_identical_actions_and_identical_next_update() {
 }
 
 #[test]
+fn from_checkpoint_rebuilds_the_saved_agent_without_its_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = small_agent(tiny_config(), 5, 3, 200, 4);
+    a.train_steps(10).unwrap();
+    a.save(dir.path()).unwrap();
+    let mut b = Sac::from_checkpoint(dir.path(), None, Some(2)).unwrap();
+    assert_eq!(
+        b.config().threads(),
+        2,
+        "the thread count given replaces the saved one"
+    );
+    assert_eq!(a.parameters(), b.parameters());
+    assert_eq!(a.counters(), b.counters());
+    assert_eq!(a.replay_buffer().len(), b.replay_buffer().len());
+    assert_eq!(a.train_steps(2).unwrap(), b.train_steps(2).unwrap());
+    assert_eq!(a.parameters(), b.parameters());
+    // a directory without a checkpoint names the file it looked for
+    let empty = tempfile::tempdir().unwrap();
+    match Sac::from_checkpoint(empty.path(), None, None) {
+        Err(e) => assert!(e.to_string().contains(CHECKPOINT_FILE), "{e}"),
+        Ok(_) => panic!("an empty directory is not a checkpoint"),
+    }
+}
+
+#[test]
 fn saving_twice_replaces_atomically_and_leaves_no_temporary_file() {
     let dir = tempfile::tempdir().unwrap();
     let mut a = small_agent(tiny_config(), 4, 2, 50, 1);
