@@ -11,9 +11,8 @@
 //! With [`BenchOptions::checkpoint`] the agent is instead a trained one,
 //! restored from a training checkpoint with its replay buffer and Adam
 //! state, so that the figure is what a long run spends on each update (a
-//! fresh agent's state can be faster: subnormal Adam moments, which only
-//! accumulate over training, once cost a trained agent a quarter of its
-//! update time).
+//! fresh agent's state can be faster: subnormal Adam moments, for one,
+//! only accumulate over training).
 //!
 //! `gflops_per_s` counts the matmul FLOPs this implementation performs per
 //! update, as [`waymaker_sac::flops_per_update`] counts them.
@@ -157,6 +156,14 @@ fn rate(seconds: f64, mut step: impl FnMut() -> Result<()>) -> Result<f64> {
     }
 }
 
+/// Where a measured agent comes from.
+enum AgentSource<'a> {
+    /// Random parameters and transitions, these hidden widths.
+    Random(&'a [usize]),
+    /// A training checkpoint (a run directory or its agent directory).
+    Checkpoint(&'a Path),
+}
+
 /// The checkpoint directory `path` names: itself when it holds
 /// `sac_checkpoint.bin`, else a run directory's `checkpoint/agent/`.
 fn checkpoint_dir(path: &Path) -> Result<PathBuf> {
@@ -178,19 +185,18 @@ fn checkpoint_dir(path: &Path) -> Result<PathBuf> {
 /// checkpoint.
 pub fn sac_benchmark(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
     let mut results = Vec::new();
-    let agents: Vec<Option<&Vec<usize>>> = match &opts.checkpoint {
-        Some(_) => vec![None],
-        None => opts.hidden.iter().map(Some).collect(),
+    let agents: Vec<AgentSource> = match &opts.checkpoint {
+        Some(path) => vec![AgentSource::Checkpoint(path)],
+        None => opts.hidden.iter().map(|h| AgentSource::Random(h)).collect(),
     };
-    for hidden in agents {
-        let (mut sac, checkpoint) = match (hidden, &opts.checkpoint) {
-            (Some(hidden), _) => (filled_agent(opts, hidden)?, None),
-            (None, Some(path)) => {
+    for source in agents {
+        let (mut sac, checkpoint) = match source {
+            AgentSource::Random(hidden) => (filled_agent(opts, hidden)?, None),
+            AgentSource::Checkpoint(path) => {
                 let dir = checkpoint_dir(path)?;
                 let sac = Sac::from_checkpoint(&dir, Some(opts.device), opts.threads)?;
                 (sac, Some(dir.display().to_string()))
             }
-            (None, None) => unreachable!("one agent per hidden size without a checkpoint"),
         };
         let subnormal_adam_moments = sac.subnormal_adam_moments();
         let hidden = sac.config().critic_hidden.clone();

@@ -11,8 +11,8 @@
 //! above zero, as subnormal numbers, for ever. Their exact values tend to
 //! zero, so zero is the closer result; and every vector instruction that
 //! reads or writes a subnormal costs a microcode assist of about a hundred
-//! cycles on x86: after a few hundred thousand updates about 5 % of the
-//! moments were stuck there and the Adam loop took a quarter of an update.
+//! cycles on x86, which makes the loop over a trained agent's moments
+//! several times slower than over a fresh one's.
 
 use tch::{Device, Kind, Tensor};
 
