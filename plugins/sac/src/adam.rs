@@ -274,9 +274,7 @@ mod tests {
         let zero = Tensor::zeros([n], (Kind::Float, Device::Cpu));
         let subnormal = |t: &Tensor| {
             let host: Vec<f32> = Vec::try_from(t).unwrap();
-            host.iter()
-                .filter(|x| **x != 0.0 && x.abs() < f32::MIN_POSITIVE)
-                .count()
+            host.iter().filter(|x| x.is_subnormal()).count()
         };
         for host_loop in [true, false] {
             let mut params = Tensor::ones([n], (Kind::Float, Device::Cpu));

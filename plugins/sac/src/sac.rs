@@ -261,7 +261,7 @@ impl Sac {
         [&self.adam.m, &self.adam.v]
             .iter()
             .flat_map(|t| host(t))
-            .filter(|x| *x != 0.0 && x.abs() < f32::MIN_POSITIVE)
+            .filter(|x| x.is_subnormal())
             .count()
     }
 
