@@ -6,6 +6,7 @@ mod workspace;
 
 use std::path::Path;
 use std::sync::Arc;
+use std::time::Duration;
 
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -21,6 +22,17 @@ use crate::SacConfig;
 pub(crate) use update::Minibatch;
 use waymaker_threads::HelperThreads;
 use workspace::Workspace;
+
+/// How long the update's helper thread spins for its next half before it
+/// sleeps. Between two hand-overs of one update the caller runs the serial
+/// parts (sampling the squashed Gaussian, the target, the temperature), and
+/// between two updates an env step: both outlast the threads' default
+/// spin, and waking a thread that has gone to sleep costs 60–140 µs on a
+/// virtual machine, more than some halves take. Spinning through them made
+/// a two-thread update 1.4–1.5 times faster there (`docs/results.md`,
+/// "Two threads on a virtual machine"); the helper holds its core for this
+/// long after each half, which a run given two threads has reserved.
+const UPDATE_HELPER_SPIN: Duration = Duration::from_millis(5);
 
 /// The Adam groups of the flat parameters: the critics, the actor, `log alpha`.
 pub(crate) const CRITIC_GROUP: usize = 0;
@@ -105,9 +117,12 @@ impl Sac {
         let threads = config.threads();
         let helpers = usize::from(device == Device::Cpu && threads >= 2);
         let helper_threads = threads / 2;
-        let helper = HelperThreads::new(helpers, "waymaker-sac-helper", move || {
-            tch::set_num_threads(helper_threads as i32)
-        })
+        let helper = HelperThreads::with_spin(
+            helpers,
+            "waymaker-sac-helper",
+            UPDATE_HELPER_SPIN,
+            move || tch::set_num_threads(helper_threads as i32),
+        )
         .map_err(|e| Error::Backend(format!("SAC: cannot start its helper thread: {e}")))?;
         let helper = Arc::new(helper);
         let own_threads = if helper.is_empty() {

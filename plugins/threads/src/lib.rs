@@ -5,9 +5,15 @@
 //! done, costs two wake-ups: tens of microseconds on a virtual machine, as
 //! long as the job itself when the job is one physics step or one small
 //! matrix product. [`HelperThreads`] keeps its threads and the caller
-//! spinning for a short while before they sleep, and the caller always does
-//! a share of the work itself, so a hand-over in a tight loop costs
-//! microseconds.
+//! spinning for a while before they sleep ([`DEFAULT_SPIN`], or the spin
+//! given to [`HelperThreads::with_spin`]), and the caller always does a
+//! share of the work itself, so a hand-over in a tight loop costs
+//! microseconds. A user whose hand-overs are separated by longer serial
+//! work (SAC's update, whose serial parts and the env step between two
+//! updates each outlast the default) gives a spin longer than those gaps:
+//! a hand-over to a thread that has gone to sleep costs a wake-up, 60–140 µs
+//! on a virtual machine (`cargo run --release -p waymaker-threads --example
+//! wake_latency`).
 //!
 //! - [`HelperThreads::join`] runs two closures side by side (the caller's
 //!   and helper 0's), as `rayon::join` does;
@@ -39,8 +45,10 @@ use std::time::{Duration, Instant};
 /// A job handed to a helper, its lifetime erased (see [`HelperThreads::join`]).
 type Job = Box<dyn FnOnce() + Send + 'static>;
 
-/// How long a side spins for the other before it sleeps.
-const SPIN: Duration = Duration::from_micros(200);
+/// How long a side spins for the other before it sleeps, unless
+/// [`HelperThreads::with_spin`] says otherwise: long enough for back-to-back
+/// hand-overs, short enough not to hold a core through a caller's pause.
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(200);
 
 const IDLE: u8 = 0;
 const QUEUED: u8 = 1;
@@ -51,6 +59,10 @@ const SHUTDOWN: u8 = 4;
 /// The hand-over slot between the caller and one helper.
 struct Slot {
     state: AtomicU8,
+    /// How long [`Slot::wait`] spins before it sleeps.
+    spin: Duration,
+    /// How many times the helper has gone to sleep waiting for a job.
+    helper_sleeps: AtomicUsize,
     job: Mutex<Option<Job>>,
     wake: Condvar,
     /// Guards the condition variable's sleeps (the state itself is atomic).
@@ -64,15 +76,17 @@ impl Slot {
         self.wake.notify_all();
     }
 
-    /// Waits until `done(state)`, spinning for [`SPIN`] first.
-    fn wait(&self, done: impl Fn(u8) -> bool) -> u8 {
+    /// Waits until `done(state)`, spinning for `self.spin` first; each
+    /// sleep is counted in `sleeps`.
+    fn wait(&self, done: impl Fn(u8) -> bool, sleeps: Option<&AtomicUsize>) -> u8 {
         let start = Instant::now();
+        let mut asleep = false;
         loop {
             let s = self.state.load(Ordering::Acquire);
             if done(s) {
                 return s;
             }
-            if start.elapsed() < SPIN {
+            if start.elapsed() < self.spin {
                 std::hint::spin_loop();
                 continue;
             }
@@ -80,6 +94,12 @@ impl Slot {
             let s = self.state.load(Ordering::Acquire);
             if done(s) {
                 return s;
+            }
+            if !asleep {
+                asleep = true;
+                if let Some(count) = sleeps {
+                    count.fetch_add(1, Ordering::Relaxed);
+                }
             }
             drop(
                 self.wake
@@ -108,7 +128,7 @@ struct Pending<'a>(&'a Slot);
 impl Pending<'_> {
     /// Waits for the job; true if it panicked.
     fn finish(self) -> bool {
-        let state = self.0.wait(|s| s == DONE || s == PANICKED);
+        let state = self.0.wait(|s| s == DONE || s == PANICKED, None);
         self.0.state.store(IDLE, Ordering::Release);
         std::mem::forget(self);
         state == PANICKED
@@ -117,7 +137,7 @@ impl Pending<'_> {
 
 impl Drop for Pending<'_> {
     fn drop(&mut self) {
-        self.0.wait(|s| s == DONE || s == PANICKED);
+        self.0.wait(|s| s == DONE || s == PANICKED, None);
         self.0.state.store(IDLE, Ordering::Release);
     }
 }
@@ -129,9 +149,15 @@ struct Helper {
 }
 
 impl Helper {
-    fn start(name: String, on_start: Arc<dyn Fn() + Send + Sync>) -> std::io::Result<Self> {
+    fn start(
+        name: String,
+        spin: Duration,
+        on_start: Arc<dyn Fn() + Send + Sync>,
+    ) -> std::io::Result<Self> {
         let slot = Arc::new(Slot {
             state: AtomicU8::new(IDLE),
+            spin,
+            helper_sleeps: AtomicUsize::new(0),
             job: Mutex::new(None),
             wake: Condvar::new(),
             sleep: Mutex::new(()),
@@ -140,7 +166,10 @@ impl Helper {
         let thread = thread::Builder::new().name(name).spawn(move || {
             on_start();
             loop {
-                let state = helper_slot.wait(|s| s == QUEUED || s == SHUTDOWN);
+                let state = helper_slot.wait(
+                    |s| s == QUEUED || s == SHUTDOWN,
+                    Some(&helper_slot.helper_sleeps),
+                );
                 if state == SHUTDOWN {
                     return;
                 }
@@ -200,11 +229,43 @@ impl HelperThreads {
         name: &str,
         on_start: impl Fn() + Send + Sync + 'static,
     ) -> std::io::Result<Self> {
+        Self::with_spin(count, name, DEFAULT_SPIN, on_start)
+    }
+
+    /// As [`HelperThreads::new`], with the helpers (waiting for work) and
+    /// the caller (waiting for a helper) spinning for `spin` before they
+    /// sleep. Give a spin longer than the gaps between the hand-overs that
+    /// follow one another, so that a helper is awake when its next job
+    /// comes; it holds its core for that long after each job.
+    ///
+    /// ```
+    /// use std::time::Duration;
+    /// use waymaker_threads::HelperThreads;
+    ///
+    /// let threads = HelperThreads::with_spin(1, "example", Duration::from_millis(5), || {}).unwrap();
+    /// assert_eq!(threads.join(|| 1, || 2), (1, 2));
+    /// ```
+    pub fn with_spin(
+        count: usize,
+        name: &str,
+        spin: Duration,
+        on_start: impl Fn() + Send + Sync + 'static,
+    ) -> std::io::Result<Self> {
         let on_start: Arc<dyn Fn() + Send + Sync> = Arc::new(on_start);
         let helpers = (0..count)
-            .map(|i| Helper::start(format!("{name}-{i}"), Arc::clone(&on_start)))
+            .map(|i| Helper::start(format!("{name}-{i}"), spin, Arc::clone(&on_start)))
             .collect::<std::io::Result<Vec<_>>>()?;
         Ok(Self { helpers })
+    }
+
+    /// How many times the helpers have gone to sleep waiting for work, in
+    /// all (a diagnostic of the spin: each sleep makes the next hand-over
+    /// to that helper pay a wake-up).
+    pub fn helper_sleeps(&self) -> usize {
+        self.helpers
+            .iter()
+            .map(|h| h.slot.helper_sleeps.load(Ordering::Relaxed))
+            .sum()
     }
 
     /// The number of helper threads (the caller not counted).
@@ -310,6 +371,35 @@ mod tests {
             assert_eq!(b.as_deref(), Some("test-join-0"));
         }
         assert!(right.iter().all(|&x| x == 2 * (0..200u64).sum::<u64>()));
+    }
+
+    #[test]
+    fn a_helper_stays_awake_through_pauses_shorter_than_its_spin() {
+        let pause = Duration::from_millis(2);
+        let joins_after_pauses = |threads: &HelperThreads| {
+            threads.join(|| (), || ());
+            let before = threads.helper_sleeps();
+            for _ in 0..10 {
+                let start = Instant::now();
+                while start.elapsed() < pause {
+                    std::hint::spin_loop();
+                }
+                threads.join(|| (), || ());
+            }
+            threads.helper_sleeps() - before
+        };
+        let long =
+            HelperThreads::with_spin(1, "test-long-spin", Duration::from_secs(5), || {}).unwrap();
+        assert_eq!(
+            joins_after_pauses(&long),
+            0,
+            "a 5 s spin outlasts 2 ms pauses"
+        );
+        let short = HelperThreads::with_spin(1, "test-short-spin", Duration::ZERO, || {}).unwrap();
+        assert!(
+            joins_after_pauses(&short) >= 5,
+            "without a spin the helper sleeps in (nearly) every pause"
+        );
     }
 
     #[test]
