@@ -76,8 +76,8 @@ impl Slot {
         self.wake.notify_all();
     }
 
-    /// Waits until `done(state)`, spinning for `self.spin` first; each
-    /// sleep is counted in `sleeps`.
+    /// Waits until `done(state)`, spinning for `self.spin` first; a wait
+    /// that goes to sleep adds one to `sleeps`.
     fn wait(&self, done: impl Fn(u8) -> bool, sleeps: Option<&AtomicUsize>) -> u8 {
         let start = Instant::now();
         let mut asleep = false;
