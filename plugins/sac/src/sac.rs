@@ -28,10 +28,9 @@ use workspace::Workspace;
 /// parts (sampling the squashed Gaussian, the target, the temperature), and
 /// between two updates an env step: both outlast the threads' default
 /// spin, and waking a thread that has gone to sleep costs 60–140 µs on a
-/// virtual machine, more than some halves take. Spinning through them made
-/// a two-thread update 1.4–1.5 times faster there (`docs/results.md`,
-/// "Two threads on a virtual machine"); the helper holds its core for this
-/// long after each half, which a run given two threads has reserved.
+/// virtual machine, more than some halves take (`docs/results.md`, "Two
+/// threads on a virtual machine"). The helper holds its core for this long
+/// after each half, which a run given two threads has reserved.
 const UPDATE_HELPER_SPIN: Duration = Duration::from_millis(5);
 
 /// The Adam groups of the flat parameters: the critics, the actor, `log alpha`.

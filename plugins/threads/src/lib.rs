@@ -76,9 +76,9 @@ impl Slot {
         self.wake.notify_all();
     }
 
-    /// Waits until `done(state)`, spinning for `self.spin` first; a wait
-    /// that goes to sleep adds one to `sleeps`.
-    fn wait(&self, done: impl Fn(u8) -> bool, sleeps: Option<&AtomicUsize>) -> u8 {
+    /// Waits until `done(state)`, spinning for `self.spin` first; with
+    /// `count_sleep`, a wait that goes to sleep adds one to `helper_sleeps`.
+    fn wait(&self, done: impl Fn(u8) -> bool, count_sleep: bool) -> u8 {
         let start = Instant::now();
         let mut asleep = false;
         loop {
@@ -95,11 +95,9 @@ impl Slot {
             if done(s) {
                 return s;
             }
-            if !asleep {
+            if count_sleep && !asleep {
                 asleep = true;
-                if let Some(count) = sleeps {
-                    count.fetch_add(1, Ordering::Relaxed);
-                }
+                self.helper_sleeps.fetch_add(1, Ordering::Relaxed);
             }
             drop(
                 self.wake
@@ -128,7 +126,7 @@ struct Pending<'a>(&'a Slot);
 impl Pending<'_> {
     /// Waits for the job; true if it panicked.
     fn finish(self) -> bool {
-        let state = self.0.wait(|s| s == DONE || s == PANICKED, None);
+        let state = self.0.wait(|s| s == DONE || s == PANICKED, false);
         self.0.state.store(IDLE, Ordering::Release);
         std::mem::forget(self);
         state == PANICKED
@@ -137,7 +135,7 @@ impl Pending<'_> {
 
 impl Drop for Pending<'_> {
     fn drop(&mut self) {
-        self.0.wait(|s| s == DONE || s == PANICKED, None);
+        self.0.wait(|s| s == DONE || s == PANICKED, false);
         self.0.state.store(IDLE, Ordering::Release);
     }
 }
@@ -166,10 +164,7 @@ impl Helper {
         let thread = thread::Builder::new().name(name).spawn(move || {
             on_start();
             loop {
-                let state = helper_slot.wait(
-                    |s| s == QUEUED || s == SHUTDOWN,
-                    Some(&helper_slot.helper_sleeps),
-                );
+                let state = helper_slot.wait(|s| s == QUEUED || s == SHUTDOWN, true);
                 if state == SHUTDOWN {
                     return;
                 }
