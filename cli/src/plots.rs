@@ -190,10 +190,11 @@ impl Figure for RunInspection<'_> {
         let areas = root.split_evenly((1, 2));
         let n = self.histogram.len().max(1);
         let top = self.histogram.iter().map(|h| h.1).max().unwrap_or(0).max(1) as f64;
+        let caption = format!("{}: H of planner actions", self.title);
         let mut chart = ChartBuilder::on(&areas[0])
             .caption(
-                format!("{}: H of planner actions", self.title),
-                ("sans-serif", 22),
+                &caption,
+                ("sans-serif", caption_size(&areas[0], &caption, 22)),
             )
             .margin(16)
             .x_label_area_size(48)
@@ -238,6 +239,20 @@ impl Figure for RunInspection<'_> {
     }
 }
 
+/// The font size (px) of a caption on `area`: `preferred`, or smaller when
+/// the caption would not fit the area's width (a sans-serif character is
+/// about 0.55 of the font size wide on average), never below 12.
+fn caption_size<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    caption: &str,
+    preferred: u32,
+) -> u32 {
+    let width = f64::from(area.dim_in_pixel().0) - 24.0;
+    let chars = caption.chars().count().max(1) as f64;
+    let fits = (width / (0.55 * chars)).floor() as u32;
+    fits.clamp(12, preferred)
+}
+
 /// Draws `bands` (line with a shaded interval) on `area`; `y_range` `None`
 /// fits the data.
 fn draw_bands<DB: DrawingBackend>(
@@ -273,7 +288,7 @@ where
         }
     });
     let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 24))
+        .caption(title, ("sans-serif", caption_size(area, title, 24)))
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(60)
@@ -351,11 +366,9 @@ impl Figure for Exploration<'_> {
         root.fill(&WHITE).map_err(plot_err)?;
         let areas = root.split_evenly((1, self.panels.len().max(1)));
         for ((name, colour_index, counts), area) in self.panels.iter().zip(areas.iter()) {
+            let caption = format!("{name}: first {} env steps", human_steps(self.steps as f64));
             let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("{name}: first {} env steps", human_steps(self.steps as f64)),
-                    ("sans-serif", 20),
-                )
+                .caption(&caption, ("sans-serif", caption_size(area, &caption, 20)))
                 .margin(12)
                 .x_label_area_size(36)
                 .y_label_area_size(48)
@@ -403,5 +416,17 @@ mod tests {
             (png.as_path(), svg.as_path()),
             (Path::new("curve.png"), Path::new("curve.svg"))
         );
+    }
+
+    #[test]
+    fn a_caption_too_long_for_its_panel_gets_a_smaller_font_and_a_short_one_keeps_its_own() {
+        let mut buffer = vec![0u8; 640 * 100 * 3];
+        let root = BitMapBackend::with_buffer(&mut buffer, (640, 100)).into_drawing_area();
+        assert_eq!(caption_size(&root, "success", 24), 24);
+        let long = "pusher-4obs-1m: deterministic evaluation, mean ± std over 2 seeds";
+        let size = caption_size(&root, long, 24);
+        assert!(size < 24, "{size}");
+        assert!(0.55 * size as f64 * long.chars().count() as f64 <= 640.0 - 24.0);
+        assert_eq!(caption_size(&root, &"x".repeat(500), 24), 12);
     }
 }
