@@ -4,15 +4,18 @@
 //! `DIR/sac_checkpoint.bin` holds the magic line `WAYMAKER-SAC`, a
 //! little-endian `u64` header length, a JSON header (format version,
 //! configuration, dimensions, counters, Adam step, the generator state, the
-//! blob sizes) and then little-endian float32 blobs: parameters, Adam's first
-//! and second moments, target critics, replay-buffer rows. It is written to a
-//! temporary file in the same directory, synced and renamed over the old one.
+//! observation statistics of an agent that normalizes observations, the
+//! blob sizes) and then little-endian float32 blobs: parameters, Adam's
+//! first and second moments, target critics, replay-buffer rows. It is
+//! written to a temporary file in the same directory, synced and renamed
+//! over the old one.
 //!
 //! `DIR/sac_policy.bin` has the same layout with the magic line
 //! `WAYMAKER-SAC-POLICY` and one blob: the actor's parameters followed by
 //! `log alpha` (a few hundred kilobytes, small enough to commit beside a
-//! run's results). An agent loaded from it acts as the trained one; its
-//! critics, optimizer state and replay buffer are fresh.
+//! run's results); its header holds the same observation statistics. An
+//! agent loaded from it acts as the trained one; its critics, optimizer
+//! state and replay buffer are fresh.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -23,6 +26,7 @@ use tch::Tensor;
 
 use waymaker::{Error, Result, SeededRng};
 
+use crate::observation_normalizer::ObservationNormalizer;
 use crate::sac::{host, SacCounters};
 use crate::{Sac, SacConfig};
 
@@ -47,6 +51,10 @@ struct Header<L> {
     action_dim: usize,
     counters: SacCounters,
     rng: SeededRng,
+    /// The running observation statistics (absent when the agent does not
+    /// normalize observations, and in files written before it could).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    observation_normalizer: Option<ObservationNormalizer>,
     /// Written beside the fields above (so that the JSON stays flat).
     #[serde(flatten)]
     layout: L,
@@ -61,6 +69,7 @@ impl<L> Header<L> {
             action_dim: sac.action_dim,
             counters: sac.counters,
             rng: sac.rng.clone(),
+            observation_normalizer: sac.normalizer.clone(),
             layout,
         }
     }
@@ -208,11 +217,17 @@ fn check_compatible<L>(sac: &Sac, header: &Header<L>, path: &Path) -> Result<()>
         _ => serde_json::Map::new(),
     };
     let (saved, now) = (as_map(&header.config), as_map(&sac.config));
+    // A field the saving build did not have took its default there.
+    let defaults = as_map(&SacConfig::default());
     for (key, value) in &now {
         if FREE_FIELDS.contains(&key.as_str()) {
             continue;
         }
-        let old = saved.get(key).cloned().unwrap_or(serde_json::Value::Null);
+        let old = saved
+            .get(key)
+            .or_else(|| defaults.get(key))
+            .cloned()
+            .unwrap_or(serde_json::Value::Null);
         if &old != value {
             return Err(ckpt_err(
                 path,
@@ -220,7 +235,31 @@ fn check_compatible<L>(sac: &Sac, header: &Header<L>, path: &Path) -> Result<()>
             ));
         }
     }
-    Ok(())
+    match (&sac.normalizer, &header.observation_normalizer) {
+        (Some(_), Some(norm)) if !norm.fits(sac.obs_dim) => Err(ckpt_err(
+            path,
+            format!(
+                "the observation statistics (saved for {} dimensions) do not fit this \
+                 agent's {}-dimensional observations or hold a negative variance",
+                norm.dim(),
+                sac.obs_dim
+            ),
+        )),
+        (Some(_), None) => Err(ckpt_err(
+            path,
+            "the agent normalizes observations but the file holds no observation statistics",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The observation statistics to restore: the file's when the agent
+/// normalizes observations ([`check_compatible`] has checked them), none
+/// otherwise.
+fn restored_normalizer<L>(sac: &Sac, header: &Header<L>) -> Option<ObservationNormalizer> {
+    sac.normalizer
+        .as_ref()
+        .and(header.observation_normalizer.clone())
 }
 
 /// Opens `dir/name`, checks its magic line and reads its JSON header;
@@ -273,6 +312,7 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
     let (header, mut r, path) =
         read_header::<Header<CheckpointLayout>>(dir, CHECKPOINT_FILE, MAGIC)?;
     check_compatible(sac, &header, &path)?;
+    let normalizer = restored_normalizer(sac, &header);
     let (counters, rng, header) = (header.counters, header.rng, header.layout);
     let expected_params = sac.critic_numel + sac.actor_numel + 1;
     if header.num_params != expected_params
@@ -315,6 +355,7 @@ pub(crate) fn load(sac: &mut Sac, dir: &Path) -> Result<()> {
     sac.adam.step = header.adam_step;
     sac.counters = counters;
     sac.rng = rng;
+    sac.normalizer = normalizer;
     Ok(())
 }
 
@@ -361,6 +402,7 @@ pub(crate) fn load_policy(sac: &mut Sac, dir: &Path) -> Result<()> {
     let (header, mut r, path) =
         read_header::<Header<PolicyLayout>>(dir, POLICY_FILE, POLICY_MAGIC)?;
     check_compatible(sac, &header, &path)?;
+    let normalizer = restored_normalizer(sac, &header);
     let (counters, rng, header) = (header.counters, header.rng, header.layout);
     if header.num_actor_params != sac.actor_numel {
         return Err(ckpt_err(&path, "actor layout differs from this agent's"));
@@ -373,5 +415,6 @@ pub(crate) fn load_policy(sac: &mut Sac, dir: &Path) -> Result<()> {
     dst.copy_(&Tensor::from_slice(&policy));
     sac.counters = counters;
     sac.rng = rng;
+    sac.normalizer = normalizer;
     Ok(())
 }

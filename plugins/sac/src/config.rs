@@ -102,6 +102,11 @@ pub struct SacConfig {
     /// Rewards are multiplied by this in the critic target (MoPA-RL: 0.2 with
     /// the planner, 10 for plain SAC).
     pub reward_scale: f64,
+    /// Normalize what the networks see by the running mean and standard
+    /// deviation of the stored observations, clipped to ±10
+    /// (Stable-Baselines3's `VecNormalize`; [`crate::ObservationNormalizer`]).
+    /// Off by default, as in MoPA-RL and Stable-Baselines3's SAC.
+    pub normalize_observations: bool,
     /// `cpu` (default), `cuda` or `auto`.
     pub device: DeviceChoice,
     /// Threads of a gradient update on the CPU. With 2 or more, the
@@ -137,6 +142,7 @@ impl Default for SacConfig {
             log_std_min: -10.0,
             log_std_max: 2.0,
             reward_scale: 1.0,
+            normalize_observations: false,
             device: DeviceChoice::Cpu,
             num_threads: None,
         }

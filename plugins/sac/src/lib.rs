@@ -50,6 +50,7 @@ mod adam;
 pub mod checkpoint;
 mod config;
 mod networks;
+pub mod observation_normalizer;
 pub mod reference;
 pub mod replay_buffer;
 mod sac;
@@ -57,5 +58,6 @@ pub mod squashed_gaussian;
 
 pub use config::{DeviceChoice, SacConfig};
 pub use networks::flops_per_update;
+pub use observation_normalizer::ObservationNormalizer;
 pub use replay_buffer::ReplayBuffer;
 pub use sac::{Sac, SacCounters};

@@ -16,6 +16,7 @@ use waymaker::{Agent, Error, Metrics, Result, SeededRng, Transition};
 
 use crate::adam::{FlatAdam, Group};
 use crate::networks::{self, Linear};
+use crate::observation_normalizer::ObservationNormalizer;
 use crate::replay_buffer::ReplayBuffer;
 use crate::squashed_gaussian;
 use crate::SacConfig;
@@ -77,6 +78,9 @@ pub struct Sac {
     pub(crate) critic_numel: usize,
     pub(crate) actor_numel: usize,
     pub(crate) buffer: ReplayBuffer,
+    /// The running statistics of stored observations, with
+    /// `normalize_observations`.
+    pub(crate) normalizer: Option<ObservationNormalizer>,
     pub(crate) rng: SeededRng,
     pub(crate) counters: SacCounters,
     target_entropy: f64,
@@ -193,6 +197,9 @@ impl Sac {
         );
         let buffer = ReplayBuffer::new(config.buffer_size, obs_dim, action_dim, device);
         let target_entropy = config.target_entropy_for(action_dim);
+        let normalizer = config
+            .normalize_observations
+            .then(|| ObservationNormalizer::new(obs_dim));
         Ok(Self {
             config,
             obs_dim,
@@ -213,6 +220,7 @@ impl Sac {
             critic_numel,
             actor_numel,
             buffer,
+            normalizer,
             rng,
             counters: SacCounters::default(),
             target_entropy,
@@ -255,6 +263,11 @@ impl Sac {
         self.buffer.export().0
     }
 
+    /// The running observation statistics, with `normalize_observations`.
+    pub fn observation_normalizer(&self) -> Option<&ObservationNormalizer> {
+        self.normalizer.as_ref()
+    }
+
     /// The current temperature `alpha`.
     pub fn alpha(&self) -> f64 {
         self.log_alpha.exp().double_value(&[0])
@@ -294,8 +307,12 @@ impl Sac {
                 .collect());
         }
         self.obs_scratch.clear();
-        self.obs_scratch
-            .extend(observation.iter().map(|&x| x as f32));
+        match &self.normalizer {
+            Some(norm) => self.obs_scratch.extend(norm.normalize(observation)),
+            None => self
+                .obs_scratch
+                .extend(observation.iter().map(|&x| x as f32)),
+        }
         let x = Tensor::from_slice(&self.obs_scratch)
             .view([1, self.obs_dim as i64])
             .to_device(self.device);
@@ -330,6 +347,9 @@ impl Sac {
             t.duration,
             self.config.discount(),
         )?;
+        if let Some(norm) = &mut self.normalizer {
+            norm.update(&t.observation);
+        }
         self.counters.env_transitions += 1;
         if self.counters.env_transitions > self.config.learning_starts as u64 {
             self.counters.pending_updates += self.config.updates_per_step;

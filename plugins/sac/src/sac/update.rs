@@ -102,7 +102,9 @@ impl Sac {
     }
 
     /// Draws a minibatch: `B` indices uniformly with replacement and the
-    /// policy noise, both from the agent's seeded generator, uploaded once.
+    /// policy noise, both from the agent's seeded generator, uploaded once;
+    /// with `normalize_observations`, `s` and `s'` normalized by the
+    /// statistics of this moment.
     pub(crate) fn sample_minibatch(&mut self) -> Minibatch {
         let b = self.config.batch_size;
         let len = self.buffer.len();
@@ -121,10 +123,33 @@ impl Sac {
         let noise = Tensor::from_slice(&self.noise_scratch)
             .view([2 * b as i64, self.action_dim as i64 + 1])
             .to_device(self.device);
-        Minibatch {
-            rows: self.buffer.gather(&indices),
-            noise,
+        let rows = self.buffer.gather(&indices);
+        let cols = self.buffer.columns();
+        let ds = self.obs_dim as i64;
+        for start in [cols.observation, cols.next_observation] {
+            self.normalize_in_place(&rows.narrow(1, start, ds));
         }
+        Minibatch { rows, noise }
+    }
+
+    /// Normalizes a block of observations `[n, obs_dim]` on the device in
+    /// place with the current statistics, when the agent normalizes them.
+    fn normalize_in_place(&self, observations: &Tensor) {
+        let Some(norm) = &self.normalizer else {
+            return;
+        };
+        let (shift, scale) = norm.shift_and_scale();
+        let row = |v: &[f32]| {
+            Tensor::from_slice(v)
+                .view([1, self.obs_dim as i64])
+                .to_device(self.device)
+        };
+        let clip = crate::observation_normalizer::OBSERVATION_CLIP;
+        let mut x = observations.shallow_clone();
+        let _ = x
+            .g_sub_(&row(&shift))
+            .g_mul_(&row(&scale))
+            .clamp_(-clip, clip);
     }
 
     /// Computes the gradients of the three SAC losses at the current
@@ -448,6 +473,7 @@ impl Sac {
         let (n, ds, da) = (n as i64, self.obs_dim as i64, self.action_dim as i64);
         let dev = self.device;
         let next_obs = Tensor::from_slice(&next_obs).view([n, ds]).to_device(dev);
+        self.normalize_in_place(&next_obs);
         let noise = Tensor::from_slice(&noise).view([n, da + 1]).to_device(dev);
         let out = networks::forward(&self.actor, &next_obs);
         let next = squashed_gaussian::sample(
