@@ -126,15 +126,17 @@ impl Sac {
         let rows = self.buffer.gather(&indices);
         let cols = self.buffer.columns();
         let ds = self.obs_dim as i64;
-        for start in [cols.observation, cols.next_observation] {
-            self.normalize_in_place(&rows.narrow(1, start, ds));
-        }
+        self.normalize_in_place(&[
+            rows.narrow(1, cols.observation, ds),
+            rows.narrow(1, cols.next_observation, ds),
+        ]);
         Minibatch { rows, noise }
     }
 
-    /// Normalizes a block of observations `[n, obs_dim]` on the device in
-    /// place with the current statistics, when the agent normalizes them.
-    fn normalize_in_place(&self, observations: &Tensor) {
+    /// Normalizes blocks of observations `[n, obs_dim]` on the device in
+    /// place with the current statistics (uploaded once for all blocks),
+    /// when the agent normalizes them.
+    fn normalize_in_place(&self, blocks: &[Tensor]) {
         let Some(norm) = &self.normalizer else {
             return;
         };
@@ -144,12 +146,12 @@ impl Sac {
                 .view([1, self.obs_dim as i64])
                 .to_device(self.device)
         };
+        let (shift, scale) = (row(&shift), row(&scale));
         let clip = crate::observation_normalizer::OBSERVATION_CLIP;
-        let mut x = observations.shallow_clone();
-        let _ = x
-            .g_sub_(&row(&shift))
-            .g_mul_(&row(&scale))
-            .clamp_(-clip, clip);
+        for block in blocks {
+            let mut x = block.shallow_clone();
+            let _ = x.g_sub_(&shift).g_mul_(&scale).clamp_(-clip, clip);
+        }
     }
 
     /// Computes the gradients of the three SAC losses at the current
@@ -473,7 +475,7 @@ impl Sac {
         let (n, ds, da) = (n as i64, self.obs_dim as i64, self.action_dim as i64);
         let dev = self.device;
         let next_obs = Tensor::from_slice(&next_obs).view([n, ds]).to_device(dev);
-        self.normalize_in_place(&next_obs);
+        self.normalize_in_place(std::slice::from_ref(&next_obs));
         let noise = Tensor::from_slice(&noise).view([n, da + 1]).to_device(dev);
         let out = networks::forward(&self.actor, &next_obs);
         let next = squashed_gaussian::sample(
