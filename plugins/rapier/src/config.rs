@@ -320,15 +320,17 @@ with_common_task_fields!(task_config! {
         goal_beyond_object: bool = true,
         /// Reward variant: `paper` (the formula the paper prints),
         /// `mopa_dense` (MoPA-RL's dense variant; `object_to_goal` is
-        /// accepted for it) or `mopa_gated` (MoPA-RL's current reward,
-        /// paid only within 0.1 m).
+        /// accepted for it), `mopa_gated` (MoPA-RL's current reward,
+        /// paid only within 0.1 m) or `gated_reach` (`mopa_gated`'s reach
+        /// term with `mopa_dense`'s goal term).
         reward: PushReward = PushReward::Paper,
         /// Weight of the goal-distance term (default: the variant's, 0.3 in
-        /// `paper`, 0.9 in `mopa_dense`, 0.3 in `mopa_gated`).
+        /// `paper`, 0.9 in `mopa_dense`, 0.3 in `mopa_gated`, 0.9 in
+        /// `gated_reach`).
         goal_weight: Option<f64> = None,
         /// Weight of the end-effector-to-object term (default: the
         /// variant's, 0.9 in `paper`, 0.3 in `mopa_dense`, 0.1 in
-        /// `mopa_gated`).
+        /// `mopa_gated` and `gated_reach`).
         object_weight: Option<f64> = None,
         /// Success bonus (paper: 150).
         success_bonus: f64 = 150.0,

@@ -17,7 +17,10 @@
 //!   MoPA-RL's 0.9, 0.3 and 150; [`PushReward::MopaGated`]: `R =
 //!   object_weight g(||p_eef - p_obj||) + goal_weight g(||p_obj - p_goal||) +
 //!   success_bonus 1[success]` with `g(d) = (1 - tanh(5 d)) 1[d < 0.1]` and
-//!   MoPA-RL's current 0.1, 0.3 and 150. Success (terminal) when the object centre is within
+//!   MoPA-RL's current 0.1, 0.3 and 150; [`PushReward::GatedReach`]: `R =
+//!   object_weight g(||p_eef - p_obj||) - goal_weight ||p_obj - p_goal|| +
+//!   success_bonus 1[success]` with 0.1, 0.9 and 150 (the gated reach term
+//!   with the dense push term). Success (terminal) when the object centre is within
 //!   `success_threshold` = 0.05 of the goal, MoPA-RL's value for its 2-D
 //!   pusher.
 //!
@@ -69,6 +72,15 @@ pub enum PushReward {
     /// nothing over any other: unlike a distance penalty, it has no local
     /// optimum at the obstacle.
     MopaGated,
+    /// MoPA-RL's gated reach term with its dense push term,
+    /// `object_weight (1 - tanh(5 d(eef, obj))) 1[d(eef, obj) < 0.1] -
+    /// goal_weight d(obj, goal) + 150 1[success]`: far from the object
+    /// nothing pulls the arm toward a pose pressed against an obstacle (the
+    /// gated reach), and once the object moves every push is paid by how
+    /// much nearer the goal it ends (the dense goal term), where
+    /// [`PushReward::MopaGated`] pays nothing until the object is within
+    /// 0.1 m of the goal.
+    GatedReach,
 }
 
 impl PushReward {
@@ -80,6 +92,7 @@ impl PushReward {
             PushReward::Paper => (0.3, 0.9),
             PushReward::MopaDense => (0.9, 0.3),
             PushReward::MopaGated => (0.3, 0.1),
+            PushReward::GatedReach => (0.9, 0.1),
         }
     }
 
@@ -424,6 +437,10 @@ impl PlanarTask {
                     }
                     PushReward::MopaGated => {
                         goal_weight * PushReward::gated(dist(obj, self.goal))
+                            + object_weight * PushReward::gated(dist(ee, obj))
+                    }
+                    PushReward::GatedReach => {
+                        -goal_weight * dist(obj, self.goal)
                             + object_weight * PushReward::gated(dist(ee, obj))
                     }
                 };

@@ -324,6 +324,11 @@ fn push_reward(obs: &[f64], variant: PushReward, success: bool) -> f64 {
             let gate = |d: f64| if d < 0.1 { 1.0 - (5.0 * d).tanh() } else { 0.0 };
             0.1 * gate(dist(ee, obj)) + 0.3 * gate(dist(obj, goal)) + bonus
         }
+        // The gated reach term with the dense push term.
+        PushReward::GatedReach => {
+            let gate = |d: f64| if d < 0.1 { 1.0 - (5.0 * d).tanh() } else { 0.0 };
+            0.1 * gate(dist(ee, obj)) - 0.9 * dist(obj, goal) + bonus
+        }
     }
 }
 
@@ -333,6 +338,7 @@ fn pusher_rewards_follow_the_formula() {
         PushReward::Paper,
         PushReward::MopaDense,
         PushReward::MopaGated,
+        PushReward::GatedReach,
     ] {
         let cfg = PusherConfig {
             reward: variant,
