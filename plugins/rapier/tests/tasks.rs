@@ -314,21 +314,16 @@ fn push_reward(obs: &[f64], variant: PushReward, success: bool) -> f64 {
     let ee = [obs[14], obs[15]];
     let obj = [obs[16], obs[17]];
     let bonus = if success { 150.0 } else { 0.0 };
+    let gate = |d: f64| if d < 0.1 { 1.0 - (5.0 * d).tanh() } else { 0.0 };
     match variant {
         // The paper, as printed.
         PushReward::Paper => -0.3 * dist(ee, goal) - 0.9 * dist(ee, obj) + bonus,
         // MoPA-RL's dense variant.
         PushReward::MopaDense => -0.3 * dist(ee, obj) - 0.9 * dist(obj, goal) + bonus,
         // MoPA-RL's current gated reward, written out.
-        PushReward::MopaGated => {
-            let gate = |d: f64| if d < 0.1 { 1.0 - (5.0 * d).tanh() } else { 0.0 };
-            0.1 * gate(dist(ee, obj)) + 0.3 * gate(dist(obj, goal)) + bonus
-        }
+        PushReward::MopaGated => 0.1 * gate(dist(ee, obj)) + 0.3 * gate(dist(obj, goal)) + bonus,
         // The gated reach term with the dense push term.
-        PushReward::GatedReach => {
-            let gate = |d: f64| if d < 0.1 { 1.0 - (5.0 * d).tanh() } else { 0.0 };
-            0.1 * gate(dist(ee, obj)) - 0.9 * dist(obj, goal) + bonus
-        }
+        PushReward::GatedReach => 0.1 * gate(dist(ee, obj)) - 0.9 * dist(obj, goal) + bonus,
     }
 }
 
