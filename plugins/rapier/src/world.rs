@@ -29,6 +29,9 @@ use waymaker::{Error, Result};
 use waymaker_robot::PlanarArm;
 use waymaker_robot::RectObstacle;
 
+/// Standard gravity (m/s²), the load of the object on the table.
+const GRAVITY: f64 = 9.81;
+
 /// Physics settings of a task; the defaults are the tuned ones that the
 /// stability tests and the speed benchmark use.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,6 +67,15 @@ pub struct PhysicsSettings {
     pub object_linear_damping: f64,
     /// Angular damping of the object (1/s).
     pub object_angular_damping: f64,
+    /// Coulomb friction coefficient between the object and the table it
+    /// slides on (the plane of the 2-D world, under gravity 9.81 m/s²): a
+    /// sliding object decelerates by `μ g` whatever its speed, so that it
+    /// stops soon after the arm stops pushing, as a puck on a table does.
+    /// The viscous `object_linear_damping` alone slows it in proportion to
+    /// its speed, so a push of 0.04 m at the arm's speed slides it 0.29 m.
+    /// Its spin slows as a uniformly loaded disc's, by `4 μ g / (3 r)`.
+    /// 0 turns the table off.
+    pub object_table_friction: f64,
     /// Friction coefficient of the arm and object colliders.
     pub friction: f64,
     /// Speculative-contact distance of the world (m, rapier's prediction
@@ -90,6 +102,7 @@ impl Default for PhysicsSettings {
             object_density: 10.0,
             object_linear_damping: 5.0,
             object_angular_damping: 5.0,
+            object_table_friction: 0.0,
             friction: 0.5,
             contact_prediction_distance: 0.12,
         }
@@ -114,6 +127,7 @@ impl PhysicsSettings {
         let non_negative = [
             ("object_linear_damping", self.object_linear_damping),
             ("object_angular_damping", self.object_angular_damping),
+            ("object_table_friction", self.object_table_friction),
             ("friction", self.friction),
             (
                 "contact_prediction_distance",
@@ -160,7 +174,7 @@ pub struct ArmWorld {
     settings: PhysicsSettings,
     links: Vec<RigidBodyHandle>,
     first_link_joint: MultibodyJointHandle,
-    object: Option<RigidBodyHandle>,
+    object: Option<(RigidBodyHandle, ObjectSpec)>,
     dof: usize,
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -263,7 +277,7 @@ impl ArmWorld {
             let collider = ColliderBuilder::ball(spec.radius as f32)
                 .density(settings.object_density as f32)
                 .friction(settings.friction as f32);
-            world.insert(body, collider).0
+            (world.insert(body, collider).0, spec)
         });
 
         let (lower, upper) = arm.joint_limits.iter().map(|b| (b[0], b[1])).unzip();
@@ -365,7 +379,7 @@ impl ArmWorld {
 
     /// Object position, when there is an object.
     pub fn object_position(&self) -> Option<[f64; 2]> {
-        self.object.map(|h| {
+        self.object.map(|(h, _)| {
             let t = self.world.bodies[h].translation();
             [t.x as f64, t.y as f64]
         })
@@ -373,7 +387,7 @@ impl ArmWorld {
 
     /// Object linear velocity, when there is an object.
     pub fn object_velocity(&self) -> Option<[f64; 2]> {
-        self.object.map(|h| {
+        self.object.map(|(h, _)| {
             let v = self.world.bodies[h].linvel();
             [v.x as f64, v.y as f64]
         })
@@ -430,10 +444,37 @@ impl ArmWorld {
                     );
                 }
             }
+            self.apply_table_friction();
             self.world.step();
             self.enforce_joint_limits();
             self.substeps_run += 1;
         }
+    }
+
+    /// One pipeline step of the table's Coulomb friction on the object
+    /// ([`PhysicsSettings::object_table_friction`]): its speed and spin fall
+    /// by the step's deceleration, to rest and not past it.
+    fn apply_table_friction(&mut self) {
+        let mu = self.settings.object_table_friction;
+        let Some((handle, spec)) = self.object else {
+            return;
+        };
+        if mu == 0.0 {
+            return;
+        }
+        let dv = (mu * GRAVITY * self.settings.substep_s()) as f32;
+        let dw = (4.0 * mu * GRAVITY * self.settings.substep_s() / (3.0 * spec.radius)) as f32;
+        let body = &mut self.world.bodies[handle];
+        let v = body.linvel();
+        let speed = v.length();
+        let slowed = if speed > dv {
+            v * (1.0 - dv / speed)
+        } else {
+            Vector::ZERO
+        };
+        body.set_linvel(slowed, true);
+        let w = body.angvel();
+        body.set_angvel(w.signum() * (w.abs() - dw).max(0.0), true);
     }
 
     /// Makes the joint limits hard. rapier's multibody limit constraints only

@@ -309,6 +309,69 @@ fn pushing_moves_the_object() {
     assert!(v[0].hypot(v[1]) < 1e-3, "object still moving: {v:?}");
 }
 
+/// The object's travel after one 0.1 rad push of the base joint with the
+/// arm stretched (the fingertip moves 0.04 m through it), and its speed
+/// when the push ends.
+fn slide_after_a_push(settings: &PhysicsSettings) -> (f64, f64, f64) {
+    let arm = PlanarArm::planar_arm4();
+    let object = [0.40, -0.0305];
+    let mut world = ArmWorld::new(
+        &arm,
+        &[],
+        Some((ObjectSpec { radius: 0.02 }, object)),
+        settings,
+        &[0.0; 4],
+    )
+    .unwrap();
+    let target = [-0.1, 0.0, 0.0, 0.0];
+    world.control_step(&target);
+    let released = world.object_position().unwrap();
+    let v = world.object_velocity().unwrap();
+    for _ in 0..100 {
+        world.control_step(&target);
+    }
+    let rest = world.object_position().unwrap();
+    let still = world.object_velocity().unwrap();
+    assert!(
+        still[0].hypot(still[1]) < 1e-6,
+        "object still moving: {still:?}"
+    );
+    (dist(released, rest), v[0].hypot(v[1]), dist(object, rest))
+}
+
+#[test]
+fn table_friction_stops_a_pushed_object_within_its_coulomb_distance() {
+    let mu = 0.5;
+    let settings = PhysicsSettings {
+        object_linear_damping: 0.0,
+        object_table_friction: mu,
+        ..Default::default()
+    };
+    let (slide, v, _) = slide_after_a_push(&settings);
+    // Constant deceleration mu g: v^2 / (2 mu g), less up to one pipeline
+    // step's travel (each step moves at the velocity already slowed).
+    let coulomb = v * v / (2.0 * mu * 9.81);
+    let dt = settings.substep_s();
+    assert!(v > 0.5, "the push was fast: {v} m/s");
+    assert!(
+        slide <= coulomb + 1e-4 && slide >= coulomb - v * dt - 1e-4,
+        "slid {slide} m from {v} m/s; Coulomb {coulomb} m"
+    );
+    // The viscous damping alone lets the same push slide the object more
+    // than twice as far as with the table's friction added to it.
+    let damped = PhysicsSettings::default();
+    let with_table = PhysicsSettings {
+        object_table_friction: mu,
+        ..Default::default()
+    };
+    let (_, _, far) = slide_after_a_push(&damped);
+    let (_, _, near) = slide_after_a_push(&with_table);
+    assert!(
+        far > 2.0 * near,
+        "damping only {far} m, with the table {near} m"
+    );
+}
+
 fn push_reward(obs: &[f64], variant: PushReward, success: bool) -> f64 {
     let goal = [obs[12], obs[13]];
     let ee = [obs[14], obs[15]];
@@ -467,6 +530,16 @@ fn configs_reject_bad_values_naming_the_field() {
     .unwrap();
     let err = cfg.build().err().expect("substeps = 0 is invalid");
     assert!(err.to_string().contains("physics.substeps"), "{err}");
+    let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
+        "type = \"pusher-4obs\"\n[physics]\nobject_table_friction = -0.5",
+        "t.toml",
+    )
+    .unwrap();
+    let err = cfg.build().err().expect("a negative friction is invalid");
+    assert!(
+        err.to_string().contains("physics.object_table_friction"),
+        "{err}"
+    );
     assert!(default_spec("pusher-9obs").is_err());
     // An obstacle is the scene format's rectangle: a degenerate one is
     // refused (a physics body needs a size), a missing angle is 0.
