@@ -309,10 +309,11 @@ fn pushing_moves_the_object() {
     assert!(v[0].hypot(v[1]) < 1e-3, "object still moving: {v:?}");
 }
 
-/// The object's travel after one 0.1 rad push of the base joint with the
-/// arm stretched (the fingertip moves 0.04 m through it), and its speed
-/// when the push ends.
-fn slide_after_a_push(settings: &PhysicsSettings) -> (f64, f64, f64) {
+/// The object's travel after one `step` rad push of the base joint with
+/// the arm stretched (the fingertip moves `0.4 step` m through it): from
+/// where the push ends to rest, its speed when the push ends, and from
+/// where it started to rest.
+fn slide_after_a_push(settings: &PhysicsSettings, step: f64) -> (f64, f64, f64) {
     let arm = PlanarArm::planar_arm4();
     let object = [0.40, -0.0305];
     let mut world = ArmWorld::new(
@@ -323,7 +324,7 @@ fn slide_after_a_push(settings: &PhysicsSettings) -> (f64, f64, f64) {
         &[0.0; 4],
     )
     .unwrap();
-    let target = [-0.1, 0.0, 0.0, 0.0];
+    let target = [-step, 0.0, 0.0, 0.0];
     world.control_step(&target);
     let released = world.object_position().unwrap();
     let v = world.object_velocity().unwrap();
@@ -347,7 +348,7 @@ fn table_friction_stops_a_pushed_object_within_its_coulomb_distance() {
         object_table_friction: mu,
         ..Default::default()
     };
-    let (slide, v, _) = slide_after_a_push(&settings);
+    let (slide, v, _) = slide_after_a_push(&settings, 0.1);
     // Constant deceleration mu g: v^2 / (2 mu g), less up to one pipeline
     // step's travel (each step moves at the velocity already slowed).
     let coulomb = v * v / (2.0 * mu * 9.81);
@@ -364,12 +365,21 @@ fn table_friction_stops_a_pushed_object_within_its_coulomb_distance() {
         object_table_friction: mu,
         ..Default::default()
     };
-    let (_, _, far) = slide_after_a_push(&damped);
-    let (_, _, near) = slide_after_a_push(&with_table);
+    let (_, _, far) = slide_after_a_push(&damped, 0.1);
+    let (_, _, near) = slide_after_a_push(&with_table, 0.1);
     assert!(
         far > 2.0 * near,
         "damping only {far} m, with the table {near} m"
     );
+    // The figures docs/results.md quotes (`-- --nocapture` prints them).
+    for step in [0.02, 0.05, 0.1] {
+        let (_, _, far) = slide_after_a_push(&damped, step);
+        let (_, _, near) = slide_after_a_push(&with_table, step);
+        println!(
+            "{step} rad push, fingertip {:.3} m: object moves {far:.3} m (damping only), {near:.3} m (table friction {mu})",
+            0.4 * step
+        );
+    }
 }
 
 fn push_reward(obs: &[f64], variant: PushReward, success: bool) -> f64 {
