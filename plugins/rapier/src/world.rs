@@ -74,7 +74,8 @@ pub struct PhysicsSettings {
     /// The viscous `object_linear_damping` alone slows it in proportion to
     /// its speed, so a push of 0.04 m at the arm's speed slides it 0.29 m.
     /// Its spin slows as a uniformly loaded disc's, by `4 μ g / (3 r)`.
-    /// 0 turns the table off.
+    /// 0 turns the table off; it is the default, so that every config and
+    /// run directory written before this field keeps its physics.
     pub object_table_friction: f64,
     /// Friction coefficient of the arm and object colliders.
     pub friction: f64,
