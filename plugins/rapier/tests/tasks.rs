@@ -358,26 +358,24 @@ fn table_friction_stops_a_pushed_object_within_its_coulomb_distance() {
         slide <= coulomb + 1e-4 && slide >= coulomb - v * dt - 1e-4,
         "slid {slide} m from {v} m/s; Coulomb {coulomb} m"
     );
-    // The viscous damping alone lets the same push slide the object more
-    // than twice as far as with the table's friction added to it.
+    // The viscous damping alone lets each push slide the object more than
+    // twice as far as with the table's friction added to it; the figures
+    // docs/results.md quotes (`-- --nocapture` prints them).
     let damped = PhysicsSettings::default();
     let with_table = PhysicsSettings {
         object_table_friction: mu,
         ..Default::default()
     };
-    let (_, _, far) = slide_after_a_push(&damped, 0.1);
-    let (_, _, near) = slide_after_a_push(&with_table, 0.1);
-    assert!(
-        far > 2.0 * near,
-        "damping only {far} m, with the table {near} m"
-    );
-    // The figures docs/results.md quotes (`-- --nocapture` prints them).
     for step in [0.02, 0.05, 0.1] {
         let (_, _, far) = slide_after_a_push(&damped, step);
         let (_, _, near) = slide_after_a_push(&with_table, step);
         println!(
             "{step} rad push, fingertip {:.3} m: object moves {far:.3} m (damping only), {near:.3} m (table friction {mu})",
             0.4 * step
+        );
+        assert!(
+            far > 2.0 * near,
+            "{step} rad: damping only {far} m, with the table {near} m"
         );
     }
 }
