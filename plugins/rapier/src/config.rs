@@ -22,8 +22,29 @@ use waymaker::{Error, Result, Simulator, TaskConfig};
 use crate::geometry::{Region, MAX_JOINTS};
 use crate::task::{Objective, PlanarTask, PushReward, TaskSpec};
 use crate::world::PhysicsSettings;
-use waymaker_robot::PlanarArm;
+use waymaker_robot::PlanarRobot;
 use waymaker_robot::RectObstacle;
+
+/// An arm shipped with waymaker, chosen by name (`arm = "…"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShippedArm {
+    /// `planar_arm4.urdf`: four capsule links of 0.1 m, nothing on the last.
+    PlanarArm4,
+    /// `planar_arm4_gripper.urdf`: the same arm with MoPA-RL's U-shaped
+    /// gripper on its last link, the end effector at the palm's centre.
+    PlanarArm4Gripper,
+}
+
+impl ShippedArm {
+    /// The robot.
+    pub fn robot(self) -> PlanarRobot {
+        match self {
+            ShippedArm::PlanarArm4 => PlanarRobot::planar_arm4(),
+            ShippedArm::PlanarArm4Gripper => PlanarRobot::planar_arm4_gripper(),
+        }
+    }
+}
 
 /// The two boxes that form the corridor in front of the arm (2-obstacle
 /// layout): the arm must reach through it or around them.
@@ -60,7 +81,12 @@ pub fn default_target_region() -> Region {
 macro_rules! with_common_task_fields {
     ($callback:ident! $own:tt) => {
         $callback! { $own {
-            /// URDF of the arm (default: the shipped `planar_arm4.urdf`).
+            /// A shipped arm by name: `planar_arm4` (the default) or
+            /// `planar_arm4_gripper`.
+            arm: Option<ShippedArm> = None,
+            /// URDF of the arm, instead of a shipped one: a planar serial
+            /// chain of capsule links; capsules fixed past its last joint
+            /// are its tool.
             arm_urdf: Option<PathBuf> = None,
             /// Static obstacles (default: the task's layout).
             obstacles: Option<Vec<RectObstacle>> = None,
@@ -125,9 +151,16 @@ impl CommonTaskConfig {
         success_threshold: f64,
         objective: Objective,
     ) -> Result<TaskSpec> {
-        let arm = match &self.arm_urdf {
-            Some(p) => PlanarArm::from_urdf_file(p)?,
-            None => PlanarArm::planar_arm4(),
+        let PlanarRobot { arm, tool } = match (&self.arm_urdf, self.arm) {
+            (Some(_), Some(_)) => {
+                return Err(Error::config(
+                    CONFIG_FILE,
+                    "arm",
+                    "is given with arm_urdf; expected one of the two",
+                ))
+            }
+            (Some(p), None) => PlanarRobot::from_urdf_file(p)?,
+            (None, shipped) => shipped.unwrap_or(ShippedArm::PlanarArm4).robot(),
         };
         if arm.dof() > MAX_JOINTS {
             return Err(Error::config(
@@ -200,14 +233,19 @@ impl CommonTaskConfig {
         if self.horizon == 0 {
             return Err(Error::config(CONFIG_FILE, "horizon", "expected >= 1"));
         }
-        if self.contact_tolerance > arm.link_radius {
+        let thinnest = tool
+            .capsules
+            .iter()
+            .map(|c| c.radius)
+            .fold(arm.link_radius, f64::min);
+        if self.contact_tolerance > thinnest {
             return Err(Error::config(
                 CONFIG_FILE,
                 "contact_tolerance",
                 format!(
-                    "is {}; expected at most the link radius ({}): deeper, the link's centre \
-                     line would be inside the obstacle",
-                    self.contact_tolerance, arm.link_radius
+                    "is {}; expected at most the radius of the arm's thinnest capsule ({thinnest}): \
+                     deeper, its centre line would be inside the obstacle",
+                    self.contact_tolerance
                 ),
             ));
         }
@@ -244,6 +282,7 @@ impl CommonTaskConfig {
         Ok(TaskSpec {
             name: name.to_string(),
             arm,
+            tool,
             obstacles,
             target_region,
             initial_qpos,

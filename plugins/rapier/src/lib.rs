@@ -37,5 +37,5 @@ pub use world::{ArmWorld, PhysicsSettings};
 /// The static planning scene of a named task in the shared scene format
 /// (`waymaker scene export`).
 pub fn planning_scene(task: &str) -> waymaker::Result<waymaker_robot::scene::PlanningScene> {
-    Ok(default_spec(task)?.planning_scene())
+    default_spec(task)?.planning_scene()
 }

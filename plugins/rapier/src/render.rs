@@ -32,8 +32,9 @@ use waymaker::{EpisodeRenderer, Error, Result, Simulator};
 
 use crate::geometry::Region;
 use crate::task::{Objective, PlanarTask, TaskSpec};
-use waymaker_robot::PlanarArm;
+use waymaker_robot::planar_tool::LastLinkPose;
 use waymaker_robot::RectObstacle;
+use waymaker_robot::{PlanarArm, PlanarTool};
 
 /// The state drawn for one step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -87,6 +88,7 @@ impl EpisodeFrame {
 pub struct EpisodeRecorder {
     dof: usize,
     arm: PlanarArm,
+    tool: PlanarTool,
     obstacles: Vec<RectObstacle>,
     target_region: Region,
     object_radius: Option<f64>,
@@ -146,6 +148,7 @@ impl EpisodeRecorder {
         Self {
             dof: spec.arm.dof(),
             arm: spec.arm.clone(),
+            tool: spec.tool.clone(),
             obstacles: spec.obstacles.clone(),
             target_region: spec.target_region,
             object_radius,
@@ -421,6 +424,16 @@ impl EpisodeRecorder {
                 scale(self.arm.link_radius) as i32,
                 color.filled(),
             ))?;
+        }
+        for (a, b, r) in self.tool.capsules_at(&LastLinkPose::of(&self.arm, q)) {
+            let width = (2.0 * scale(r)) as u32;
+            plot.draw(&PathElement::new(
+                vec![(a[0], a[1]), (b[0], b[1])],
+                color.stroke_width(width.max(2)),
+            ))?;
+            for p in [a, b] {
+                plot.draw(&Circle::new((p[0], p[1]), scale(r) as i32, color.filled()))?;
+            }
         }
         plot.draw(&Circle::new(
             (pts[0][0], pts[0][1]),

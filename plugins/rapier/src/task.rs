@@ -48,7 +48,9 @@ use waymaker_robot::scene::PlanningScene;
 
 use crate::geometry::{dist, point_segment_distance, Region, MAX_JOINTS};
 use crate::world::{ArmWorld, ObjectSpec, PhysicsSettings};
+use waymaker_robot::planar_tool::LastLinkPose;
 use waymaker_robot::PlanarArm;
+use waymaker_robot::PlanarTool;
 use waymaker_robot::RectObstacle;
 
 /// Which reward the pusher uses.
@@ -151,6 +153,8 @@ pub struct TaskSpec {
     pub name: String,
     /// The arm.
     pub arm: PlanarArm,
+    /// What is fixed to its last link (a gripper), and the end effector.
+    pub tool: PlanarTool,
     /// Static obstacles.
     pub obstacles: Vec<RectObstacle>,
     /// Region the goal (and the object) are sampled in.
@@ -186,15 +190,22 @@ pub struct TaskSpec {
 
 impl TaskSpec {
     /// The static planning scene (the object is manipulable and left out).
-    pub fn planning_scene(&self) -> PlanningScene {
-        PlanningScene {
+    /// The scene format's arm has no tool, so an arm with one is an error.
+    pub fn planning_scene(&self) -> Result<PlanningScene> {
+        if !self.tool.capsules.is_empty() {
+            return Err(Error::InvalidInput(format!(
+                "{}: the arm carries a tool, which the scene format's arm cannot hold",
+                self.name
+            )));
+        }
+        Ok(PlanningScene {
             name: self.name.clone(),
             arm: self.arm.clone(),
             obstacles: self.obstacles.clone(),
             motion_resolution: 0.01,
             time_limit_s: 1.0,
             queries: Vec::new(),
-        }
+        })
     }
 
     /// How far `p` lies along the push axis, the direction from the arm's
@@ -209,6 +220,7 @@ impl TaskSpec {
 
     fn checker(&self, margin: f64) -> Result<PlanarArmChecker> {
         PlanarArmChecker::builder_for_arm(&self.arm)
+            .tool(self.tool.capsules.iter().copied())
             .obstacles(self.obstacles.iter().copied())
             .safety_margin(margin)
             .build()
@@ -251,6 +263,7 @@ impl PlanarTask {
         };
         let world = ArmWorld::new(
             &spec.arm,
+            &spec.tool,
             &spec.obstacles,
             object,
             &spec.physics,
@@ -305,7 +318,8 @@ impl PlanarTask {
 
     /// End-effector position.
     pub fn end_effector_xy(&self) -> [f64; 2] {
-        self.spec.arm.end_effector(&self.q[..self.spec.arm.dof()])
+        let q = &self.q[..self.spec.arm.dof()];
+        self.spec.tool.end_effector_at(&self.spec.arm, q)
     }
 
     fn refresh_state(&mut self) {
@@ -344,7 +358,7 @@ impl PlanarTask {
             if !self.initial_checker.is_valid(&q) {
                 continue;
             }
-            let ee = spec.arm.end_effector(&q);
+            let ee = spec.tool.end_effector_at(&spec.arm, &q);
             let (goal, object) = match spec.objective {
                 Objective::Reach => {
                     let Some(goal) = sample_point(&mut rng, 0.0) else {
@@ -376,9 +390,13 @@ impl PlanarTask {
                         continue;
                     }
                     let points = spec.arm.joint_points(&q);
-                    let clear = points.windows(2).all(|w| {
-                        point_segment_distance(object, w[0], w[1])
-                            > object_radius + spec.arm.link_radius + spec.initial_clearance
+                    let links = points
+                        .windows(2)
+                        .map(|w| (w[0], w[1], spec.arm.link_radius));
+                    let pose = LastLinkPose::of(&spec.arm, &q);
+                    let clear = links.chain(spec.tool.capsules_at(&pose)).all(|(a, b, r)| {
+                        point_segment_distance(object, a, b)
+                            > object_radius + r + spec.initial_clearance
                     });
                     if !clear {
                         continue;
@@ -394,7 +412,14 @@ impl PlanarTask {
                     )
                 }
             };
-            self.world = ArmWorld::new(&spec.arm, &spec.obstacles, object, &spec.physics, &q)?;
+            self.world = ArmWorld::new(
+                &spec.arm,
+                &spec.tool,
+                &spec.obstacles,
+                object,
+                &spec.physics,
+                &q,
+            )?;
             self.goal = goal;
             self.t = 0;
             self.done = false;

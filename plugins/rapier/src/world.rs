@@ -26,8 +26,8 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::MAX_JOINTS;
 use waymaker::error::require_positive;
 use waymaker::{Error, Result};
-use waymaker_robot::PlanarArm;
 use waymaker_robot::RectObstacle;
+use waymaker_robot::{PlanarArm, PlanarTool};
 
 /// Standard gravity (m/s²), the load of the object on the table.
 const GRAVITY: f64 = 9.81;
@@ -183,10 +183,11 @@ pub struct ArmWorld {
 }
 
 impl ArmWorld {
-    /// Builds the world with the arm at joint positions `q`, the object (if
-    /// any) at `object_xy`.
+    /// Builds the world with the arm (and the tool on its last link) at
+    /// joint positions `q`, the object (if any) at `object_xy`.
     pub fn new(
         arm: &PlanarArm,
+        tool: &PlanarTool,
         obstacles: &[RectObstacle],
         object: Option<(ObjectSpec, [f64; 2])>,
         settings: &PhysicsSettings,
@@ -244,6 +245,21 @@ impl ArmWorld {
                     .density(settings.link_density as f32)
                     .friction(settings.friction as f32);
             let (handle, _) = world.insert(body, collider);
+            if i + 1 == dof {
+                // The tool is part of the last link's body: the link frame
+                // is the tool's frame.
+                for c in &tool.capsules {
+                    let point = |p: [f64; 2]| Vector::new(p[0] as f32, p[1] as f32);
+                    let collider = ColliderBuilder::capsule_from_endpoints(
+                        point(c.a),
+                        point(c.b),
+                        c.radius as f32,
+                    )
+                    .density(settings.link_density as f32)
+                    .friction(settings.friction as f32);
+                    world.insert_collider(collider, Some(handle));
+                }
+            }
             let [lo, hi] = arm.joint_limits[i];
             let joint = RevoluteJointBuilder::new()
                 .local_anchor1(Vector::new(parent_length, 0.0))

@@ -7,8 +7,8 @@ use waymaker_rapier::geometry::{dist, Region};
 use waymaker_rapier::world::{ArmWorld, ObjectSpec, PhysicsSettings};
 use waymaker_rapier::{make_task, PlanarTask, PushReward, TASK_NAMES};
 use waymaker_robot::checker::PlanarArmChecker;
-use waymaker_robot::PlanarArm;
 use waymaker_robot::RectObstacle;
+use waymaker_robot::{PlanarArm, PlanarTool};
 
 fn exact_checker(task: &PlanarTask, margin: f64) -> PlanarArmChecker {
     obstacle_checker(task, margin, true)
@@ -264,7 +264,15 @@ fn a_fast_sweep_into_an_obstacle_is_stopped_at_its_surface() {
     let q0 = [0.0; 4];
     assert!(obstacle_checker(&task, 0.0, false).is_valid(&q0));
     let touching = obstacle_checker(&task, -0.01, false);
-    let mut world = ArmWorld::new(&spec.arm, &spec.obstacles, None, &spec.physics, &q0).unwrap();
+    let mut world = ArmWorld::new(
+        &spec.arm,
+        &spec.tool,
+        &spec.obstacles,
+        None,
+        &spec.physics,
+        &q0,
+    )
+    .unwrap();
     let mut q = [0.0; 4];
     for _ in 0..40 {
         world.control_step(&[1.5, 0.0, 0.0, 0.0]);
@@ -285,6 +293,7 @@ fn pushing_moves_the_object() {
     let object = [0.35, 0.0];
     let mut world = ArmWorld::new(
         &arm,
+        &PlanarTool::bare(&arm),
         &[],
         Some((ObjectSpec { radius: 0.02 }, object)),
         &settings,
@@ -309,6 +318,88 @@ fn pushing_moves_the_object() {
     assert!(v[0].hypot(v[1]) < 1e-3, "object still moving: {v:?}");
 }
 
+/// With the gripper, a sideways sweep of the base joint carries an object
+/// held between the fingers: the tool's colliders are part of the last
+/// link's body. The object ends where it started in the gripper, in front
+/// of the palm and between the fingers.
+#[test]
+fn the_gripper_carries_the_object_through_a_sweep() {
+    let robot = waymaker_robot::PlanarRobot::planar_arm4_gripper();
+    let settings = PhysicsSettings {
+        object_table_friction: 0.5,
+        ..PhysicsSettings::default()
+    };
+    // The object in the gripper, 0.003 m in front of the palm.
+    let object = [0.3 + 0.11 + 0.01 + 0.02 + 0.003, 0.0];
+    let mut world = ArmWorld::new(
+        &robot.arm,
+        &robot.tool,
+        &[],
+        Some((ObjectSpec { radius: 0.02 }, object)),
+        &settings,
+        &[0.0; 4],
+    )
+    .unwrap();
+    let sweep = 0.5;
+    for k in 1..=25 {
+        world.control_step(&[sweep * k as f64 / 25.0, 0.0, 0.0, 0.0]);
+    }
+    for _ in 0..50 {
+        world.control_step(&[sweep, 0.0, 0.0, 0.0]);
+    }
+    let end = world.object_position().unwrap();
+    assert!(dist(end, object) > 0.2, "the object stayed at {end:?}");
+    // In the last link's frame (the arm stretched, rotated by `sweep`).
+    let (s, c) = sweep.sin_cos();
+    let local = [c * end[0] + s * end[1] - 0.3, -s * end[0] + c * end[1]];
+    assert!(
+        local[0] > 0.11 + 0.01 && local[0] < 0.11 + 0.01 + 0.04 && local[1].abs() < 0.03,
+        "the object left the gripper: at {local:?} in the last link's frame"
+    );
+}
+
+/// A task with `arm = "planar_arm4_gripper"`: the end effector it observes
+/// is the palm's centre, and the planner's checker counts the gripper, so
+/// that some states whose links are clear are invalid by the gripper alone.
+#[test]
+fn a_task_with_the_gripper_observes_the_palm_and_plans_around_the_gripper() {
+    let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
+        "type = \"pusher-4obs\"\narm = \"planar_arm4_gripper\"",
+        "t.toml",
+    )
+    .unwrap();
+    let mut task = cfg.build().unwrap();
+    let obs = task.reset(3);
+    let q = task.joint_positions();
+    let robot = waymaker_robot::PlanarRobot::planar_arm4_gripper();
+    let palm = robot.tool.end_effector_at(&robot.arm, &q);
+    assert_eq!(task.end_effector().unwrap(), palm.to_vec());
+    assert_eq!(obs[14..16], palm);
+    let spec = default_spec("pusher-4obs").unwrap();
+    let links_only = PlanarArmChecker::builder_for_arm(&spec.arm)
+        .obstacles(spec.obstacles.iter().copied())
+        .safety_margin(spec.planner_safety_margin)
+        .build()
+        .unwrap();
+    let checker = task.static_validity_checker();
+    let mut rng = SeededRng::seed_from_u64(4);
+    let (mut by_gripper, mut clear) = (0, 0);
+    for _ in 0..2000 {
+        let q: Vec<f64> = (0..4).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let valid = checker.is_valid(&q);
+        assert!(
+            !valid || links_only.is_valid(&q),
+            "{q:?}: valid with the gripper, not without"
+        );
+        by_gripper += (links_only.is_valid(&q) && !valid) as usize;
+        clear += valid as usize;
+    }
+    assert!(
+        by_gripper > 20 && clear > 200,
+        "{by_gripper} invalid by the gripper alone, {clear} clear"
+    );
+}
+
 /// The object's travel after one `step` rad push of the base joint with
 /// the arm stretched (the fingertip moves `0.4 step` m through it): from
 /// where the push ends to rest, its speed when the push ends, and from
@@ -318,6 +409,7 @@ fn slide_after_a_push(settings: &PhysicsSettings, step: f64) -> (f64, f64, f64) 
     let object = [0.40, -0.0305];
     let mut world = ArmWorld::new(
         &arm,
+        &PlanarTool::bare(&arm),
         &[],
         Some((ObjectSpec { radius: 0.02 }, object)),
         settings,
@@ -548,6 +640,13 @@ fn configs_reject_bad_values_naming_the_field() {
         err.to_string().contains("physics.object_table_friction"),
         "{err}"
     );
+    let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
+        "type = \"pusher-4obs\"\narm = \"planar_arm4_gripper\"\narm_urdf = \"a.urdf\"",
+        "t.toml",
+    )
+    .unwrap();
+    let err = cfg.build().err().expect("arm and arm_urdf together");
+    assert!(err.to_string().contains("arm"), "{err}");
     assert!(default_spec("pusher-9obs").is_err());
     // An obstacle is the scene format's rectangle: a degenerate one is
     // refused (a physics body needs a size), a missing angle is 0.

@@ -5,7 +5,9 @@
 //! - [`scene`]: the shared planning-scene format (planar capsule arm,
 //!   rectangle obstacles, queries) and [`path_file`]: planners' solutions;
 //! - [`checker`]: the fast exact validity checker of a planar capsule arm
-//!   ([`checker::PlanarArmChecker`]), built from a scene or a robot model.
+//!   ([`checker::PlanarArmChecker`]), built from a scene or a robot model;
+//! - [`planar`] and [`planar_tool`]: a robot model read as a planar arm
+//!   and the tool (a gripper) fixed to its last link.
 //!
 //! The validity-check benchmark (`waymaker bench validity`) is in the
 //! `waymaker-bench` crate.
@@ -29,9 +31,12 @@ pub mod model;
 pub mod parry_checker;
 pub mod path_file;
 pub mod planar;
+pub mod planar_tool;
 pub mod scene;
 pub mod urdf;
 
 pub use checker::{PlanarArmChecker, PlanarArmCheckerBuilder, PlanarLink};
 pub use path_file::{PathEntry, PathFile, PathVerdict};
+pub use planar::PlanarRobot;
+pub use planar_tool::{PlanarTool, ToolCapsule};
 pub use scene::{PlanarArm, PlanningScene, Query, RectObstacle};

@@ -7,7 +7,8 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use waymaker::{Error, Result};
 
 use crate::checker::{PlanarArmChecker, PlanarArmCheckerBuilder, PlanarLink};
-use crate::model::{JointKind, RobotModel, Shape};
+use crate::model::{Collision, JointKind, RobotModel, Shape};
+use crate::planar_tool::{PlanarTool, ToolCapsule};
 use crate::scene::{PlanarArm, PlanningScene, Query, RectObstacle};
 
 const TOL: f64 = 1e-9;
@@ -15,6 +16,10 @@ const TOL: f64 = 1e-9;
 /// The shipped URDF of the planar 4-link arm of the 2-D tasks
 /// (`assets/planar_arm4.urdf`, after MoPA-RL's 2-D pusher).
 pub const PLANAR_ARM4_URDF: &str = include_str!("../assets/planar_arm4.urdf");
+
+/// The shipped URDF of the same arm with MoPA-RL's U-shaped gripper on its
+/// last link (`assets/planar_arm4_gripper.urdf`).
+pub const PLANAR_ARM4_GRIPPER_URDF: &str = include_str!("../assets/planar_arm4_gripper.urdf");
 
 /// A robot model read as a planar serial arm of capsule links.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,6 +30,9 @@ pub struct PlanarChain {
     pub links: Vec<PlanarLink>,
     /// The model's names of those links.
     pub link_names: Vec<String>,
+    /// What is fixed to the last link: the capsules of the links fixed
+    /// past it, and the end effector.
+    pub tool: PlanarTool,
 }
 
 impl RobotModel {
@@ -32,8 +40,10 @@ impl RobotModel {
     /// joints about +z, the first with no rotation offset, each next joint
     /// at `(L, 0)` of the previous link, and each moving link carrying one
     /// capsule from its joint to the next (length `L`). Fixed joints may
-    /// follow the last link (an end-effector frame) if their links carry no
-    /// geometry. Anything else is an error naming the joint or link; such
+    /// follow the last link: their links' capsules and spheres, with axes in
+    /// the plane, become the [`PlanarTool`], and the end-effector link, when
+    /// it is one of them, its end-effector point (otherwise the end of the
+    /// last link). Anything else is an error naming the joint or link; such
     /// robots use [`crate::parry_checker::ParryChecker`].
     pub fn planar_chain(&self) -> Result<PlanarChain> {
         let err = |what: String| Err(Error::InvalidInput(format!("robot {}: {what}", self.name)));
@@ -49,6 +59,10 @@ impl RobotModel {
         let mut current = 0usize;
         // Pose of the current frame relative to the previous moving link.
         let mut offset = Isometry3::identity();
+        // Capsules of links fixed past the previous moving link, and where
+        // the end-effector link is among them.
+        let mut fixed_capsules: Vec<ToolCapsule> = Vec::new();
+        let mut fixed_end_effector = None;
         loop {
             let out: Vec<_> = self.joints.iter().filter(|j| j.parent == current).collect();
             let j = match out.len() {
@@ -72,14 +86,27 @@ impl RobotModel {
                     ))
                 }
                 JointKind::Fixed => {
-                    if !child.collisions.is_empty() {
-                        return err(format!(
-                            "link {} is fixed to the arm and has geometry the planar capsule arm cannot hold",
-                            child.name
-                        ));
+                    for col in &child.collisions {
+                        fixed_capsules.push(tool_capsule(offset, col).map_err(|what| {
+                            Error::InvalidInput(format!(
+                                "robot {}: link {}: {what}",
+                                self.name, child.name
+                            ))
+                        })?);
+                    }
+                    if j.child == self.end_effector {
+                        let t = offset.translation.vector;
+                        fixed_end_effector = Some([t.x, t.y]);
                     }
                 }
                 JointKind::Revolute => {
+                    if !fixed_capsules.is_empty() {
+                        return err(format!(
+                            "joint {}: a link fixed before it has collision geometry; a planar capsule arm carries fixed geometry only past its last joint",
+                            j.name
+                        ));
+                    }
+                    fixed_end_effector = None;
                     if (j.axis.into_inner() - Vector3::z()).norm() > TOL {
                         return err(format!("joint {}: axis must be +z", j.name));
                     }
@@ -133,19 +160,60 @@ impl RobotModel {
         let Some(base) = base else {
             return err("no revolute joint".into());
         };
+        let last_length = links.last().expect("a revolute joint adds a link").length;
         Ok(PlanarChain {
             base,
             links,
             link_names: names,
+            tool: PlanarTool {
+                capsules: fixed_capsules,
+                end_effector: fixed_end_effector.unwrap_or([last_length, 0.0]),
+            },
         })
     }
 }
 
-impl PlanarArm {
-    /// The arm of a robot model that is a planar capsule arm
-    /// ([`RobotModel::planar_chain`]) whose links share one radius (the
-    /// scene format's single `link_radius`); `file` names the source in
-    /// errors.
+/// A collision shape of a link fixed past the last moving link, as a tool
+/// capsule in that link's frame; `offset` is the fixed link's pose there.
+/// The error says what is wrong with the shape.
+fn tool_capsule(
+    offset: Isometry3<f64>,
+    col: &Collision,
+) -> std::result::Result<ToolCapsule, String> {
+    let pose = offset * col.origin;
+    let (half, radius) = match col.shape {
+        Shape::Capsule { length, radius } => (0.5 * length, radius),
+        Shape::Sphere { radius } => (0.0, radius),
+        Shape::Box { .. } => {
+            return Err("a tool's collision geometry must be capsules, cylinders or spheres".into())
+        }
+    };
+    let a = pose * Point3::new(0.0, 0.0, -half);
+    let b = pose * Point3::new(0.0, 0.0, half);
+    if (a.z - b.z).abs() > TOL {
+        return Err("a tool capsule's axis must lie in the x-y plane".into());
+    }
+    Ok(ToolCapsule {
+        a: [a.x, a.y],
+        b: [b.x, b.y],
+        radius,
+    })
+}
+
+/// A planar capsule arm and the tool on its last link: the robot of the
+/// planar tasks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarRobot {
+    /// The arm.
+    pub arm: PlanarArm,
+    /// Its tool ([`PlanarTool::bare`] when nothing is fixed to the arm).
+    pub tool: PlanarTool,
+}
+
+impl PlanarRobot {
+    /// The robot of a model that is a planar capsule arm
+    /// ([`RobotModel::planar_chain`]) whose links share one radius; `file`
+    /// names the source in errors.
     pub fn from_robot_model(model: &RobotModel, file: &str) -> Result<Self> {
         let chain = model.planar_chain().map_err(|e| match e {
             Error::InvalidInput(message) => Error::model(file, "<robot>", message),
@@ -177,7 +245,60 @@ impl PlanarArm {
                 .collect(),
         };
         arm.validate(file)?;
-        Ok(arm)
+        Ok(Self {
+            arm,
+            tool: chain.tool,
+        })
+    }
+
+    /// Reads the robot from URDF text; `file` names it in errors.
+    pub fn from_urdf_str(text: &str, file: &str) -> Result<Self> {
+        Self::from_robot_model(&RobotModel::from_urdf_str(text, file)?, file)
+    }
+
+    /// Reads the robot from a URDF file.
+    pub fn from_urdf_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_urdf_str(&text, &path.display().to_string())
+    }
+
+    /// The shipped planar 4-link arm, bare ([`PLANAR_ARM4_URDF`]).
+    pub fn planar_arm4() -> Self {
+        Self::from_urdf_str(PLANAR_ARM4_URDF, "planar_arm4.urdf")
+            .expect("the shipped URDF is a planar arm")
+    }
+
+    /// The shipped planar 4-link arm with MoPA-RL's U-shaped gripper
+    /// ([`PLANAR_ARM4_GRIPPER_URDF`]): a palm across the arm 0.11 m past
+    /// the last joint and two fingers pointing forward from its ends.
+    ///
+    /// ```
+    /// let robot = waymaker_robot::planar::PlanarRobot::planar_arm4_gripper();
+    /// assert_eq!(robot.tool.capsules.len(), 3);
+    /// assert_eq!(robot.tool.end_effector, [0.11, 0.0]);
+    /// ```
+    pub fn planar_arm4_gripper() -> Self {
+        Self::from_urdf_str(PLANAR_ARM4_GRIPPER_URDF, "planar_arm4_gripper.urdf")
+            .expect("the shipped URDF is a planar arm with a tool")
+    }
+}
+
+impl PlanarArm {
+    /// The arm of a robot model that is a planar capsule arm
+    /// ([`RobotModel::planar_chain`]) whose links share one radius (the
+    /// scene format's single `link_radius`); `file` names the source in
+    /// errors.
+    pub fn from_robot_model(model: &RobotModel, file: &str) -> Result<Self> {
+        let robot = PlanarRobot::from_robot_model(model, file)?;
+        if !robot.tool.capsules.is_empty() {
+            return Err(Error::model(
+                file,
+                "<robot>",
+                "links fixed past the last joint carry collision geometry (a tool); \
+                 the bench format's arm has none: read it as a PlanarRobot",
+            ));
+        }
+        Ok(robot.arm)
     }
 
     /// Reads a planar arm from URDF text; `file` names it in errors.
@@ -212,7 +333,7 @@ impl PlanarArmChecker {
     /// allowed pairs, then `build()`.
     pub fn builder_for_robot(model: &RobotModel) -> Result<PlanarArmCheckerBuilder> {
         let chain = model.planar_chain()?;
-        Ok(PlanarArmChecker::builder(chain.base, chain.links))
+        Ok(PlanarArmChecker::builder(chain.base, chain.links).tool(chain.tool.capsules))
     }
 }
 

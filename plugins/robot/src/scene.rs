@@ -224,7 +224,7 @@ impl RectObstacle {
 
     /// Point `p` in the rectangle's own frame (centre at the origin, axes
     /// along its sides).
-    fn local_point(&self, p: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn local_point(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.angle.sin_cos();
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
         [c * dx + s * dy, -s * dx + c * dy]

@@ -10,7 +10,7 @@ use waymaker::{MotionValidator, SeededRng, StateValidityChecker};
 use waymaker_robot::checker::PlanarArmChecker;
 use waymaker_robot::model::RobotModel;
 use waymaker_robot::parry_checker::ParryChecker;
-use waymaker_robot::planar::{ManipulableObject, TaskScene};
+use waymaker_robot::planar::{ManipulableObject, PlanarRobot, TaskScene, PLANAR_ARM4_GRIPPER_URDF};
 use waymaker_robot::scene::{PlanarArm, PlanningScene, RectObstacle};
 
 fn bench(name: &str) -> PathBuf {
@@ -210,6 +210,152 @@ fn fast_checker_agrees_with_parry_on_random_scenes() {
         let margin = if k % 3 == 0 { 0.003 } else { 0.0 };
         assert_agrees(&scene, margin, 1_000, k as u64);
     }
+}
+
+/// The shipped arm with its gripper: the fast checker, links and tool,
+/// agrees with parry's exact distances (the gripper not checked against
+/// the link before the last, as the fast checker's tool is not) on random
+/// states among random obstacles, with and without a margin; its batched
+/// check agrees with its single check; and the gripper is what makes many
+/// of the colliding states collide.
+#[test]
+fn the_gripper_is_checked_as_parry_checks_it() {
+    let model = RobotModel::from_urdf_str(PLANAR_ARM4_GRIPPER_URDF, "gripper.urdf").unwrap();
+    let bare_arm = PlanarArm::planar_arm4();
+    let mut rng = SeededRng::seed_from_u64(31);
+    let (mut tool_only, mut valid, mut total) = (0, 0, 0);
+    for k in 0..30 {
+        let obstacles: Vec<RectObstacle> = (0..rng.random_range(1..8))
+            .map(|_| RectObstacle {
+                center: [rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)],
+                half_extents: [rng.random_range(0.005..0.06), rng.random_range(0.005..0.06)],
+                angle: rng.random_range(-3.2..3.2),
+            })
+            .collect();
+        let margin = if k % 2 == 0 { 0.0 } else { 0.003 };
+        let fast = PlanarArmChecker::builder_for_robot(&model)
+            .unwrap()
+            .obstacles(obstacles.iter().copied())
+            .safety_margin(margin)
+            .build()
+            .unwrap();
+        let bare = PlanarArmChecker::builder_for_arm(&bare_arm)
+            .obstacles(obstacles.iter().copied())
+            .safety_margin(margin)
+            .build()
+            .unwrap();
+        let reference =
+            ParryChecker::new(model.clone(), &obstacles, &[("fingertip", "link2")], 0.0).unwrap();
+        let mut states = Vec::new();
+        for _ in 0..300 {
+            let q = random_state(&mut rng, &fast);
+            let d = reference.clearance(&q).unwrap();
+            if d > 0.0 && (d - margin).abs() < 1e-9 {
+                continue;
+            }
+            let expected = d > margin;
+            assert_eq!(
+                fast.is_valid(&q),
+                expected,
+                "q {q:?}: parry clearance {d}, margin {margin}"
+            );
+            total += 1;
+            valid += expected as usize;
+            tool_only += (bare.is_valid(&q) && !expected) as usize;
+            states.extend(q);
+        }
+        for batch in states.chunks(7 * 4) {
+            let each: Vec<bool> = batch.chunks(4).map(|q| fast.is_valid(q)).collect();
+            let mut batched = vec![false; each.len()];
+            fast.validity_of_each(batch, &mut batched);
+            assert_eq!(batched, each);
+            assert_eq!(fast.all_valid(batch), each.iter().all(|&v| v));
+        }
+    }
+    assert!(
+        valid > total / 10 && valid < total * 9 / 10,
+        "{valid} of {total} valid"
+    );
+    assert!(
+        tool_only > total / 20,
+        "{tool_only} of {total} collide by the gripper alone"
+    );
+}
+
+/// Reading the gripper: its three capsules in the last link's frame and
+/// the end effector at the palm's centre; the bench format's arm cannot
+/// hold it; fixed geometry between joints and a box on a tool are refused
+/// naming the link.
+#[test]
+fn the_gripper_urdf_reads_as_a_tool_on_the_last_link() {
+    let robot = PlanarRobot::planar_arm4_gripper();
+    assert_eq!(robot.arm, PlanarArm::planar_arm4());
+    assert_eq!(robot.tool.end_effector, [0.11, 0.0]);
+    let mut ends: Vec<[i64; 4]> = robot
+        .tool
+        .capsules
+        .iter()
+        .map(|c| {
+            assert_eq!(c.radius, 0.01);
+            let (a, b) = if (c.a[0], c.a[1]) <= (c.b[0], c.b[1]) {
+                (c.a, c.b)
+            } else {
+                (c.b, c.a)
+            };
+            [a[0], a[1], b[0], b[1]].map(|v| (v * 1000.0).round() as i64)
+        })
+        .collect();
+    ends.sort();
+    assert_eq!(
+        ends,
+        vec![
+            [110, -40, 110, 40],
+            [110, -40, 150, -40],
+            [110, 40, 150, 40]
+        ]
+    );
+
+    let err = PlanarArm::from_urdf_str(PLANAR_ARM4_GRIPPER_URDF, "gripper.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("gripper.urdf") && err.contains("PlanarRobot"),
+        "{err}"
+    );
+
+    // The gripper's link fixed between joint 2 and joint 3.
+    let (head, tail) = PLANAR_ARM4_GRIPPER_URDF
+        .split_once("<joint name=\"fingertip_joint\"")
+        .unwrap();
+    let fingertip = format!(
+        "<joint name=\"fingertip_joint\"{}",
+        tail.trim_end().trim_end_matches("</robot>")
+    );
+    let between = head.replace(
+        "<parent link=\"link2\"/>\n    <child link=\"link3\"/>",
+        "<parent link=\"fingertip\"/>\n    <child link=\"link3\"/>",
+    ) + &fingertip.replace("<parent link=\"link3\"/>", "<parent link=\"link2\"/>")
+        + "</robot>";
+    let err = PlanarRobot::from_urdf_str(&between, "between.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("between.urdf") && err.contains("only past its last joint"),
+        "{err}"
+    );
+
+    let boxed = PLANAR_ARM4_GRIPPER_URDF.replacen(
+        "<cylinder length=\"0.08\" radius=\"0.01\"/>",
+        "<box size=\"0.02 0.08 0.02\"/>",
+        1,
+    );
+    let err = PlanarRobot::from_urdf_str(&boxed, "boxed.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("boxed.urdf") && err.contains("link fingertip"),
+        "{err}"
+    );
 }
 
 #[test]

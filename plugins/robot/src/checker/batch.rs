@@ -69,6 +69,12 @@ impl PlanarArmChecker {
                 }
                 free
             });
+            let mut free = free;
+            for (l, q) in qs.iter().enumerate().take(k) {
+                if free & (1 << l) != 0 && !self.tool_free(q) {
+                    free &= !(1 << l);
+                }
+            }
             for (l, v) in out.iter_mut().enumerate().take(k) {
                 *v = free & (1 << l) != 0;
             }

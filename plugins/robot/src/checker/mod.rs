@@ -32,8 +32,9 @@
 //! The parts live in submodules: `kinematics` (the links' segments, their
 //! bounding boxes and the scratch that holds them), `obstacle_steps` and
 //! `pair_steps` (the two kinds of step, and how the builder makes them),
-//! `ordering` (the steps and the order they run in) and `batch` (several
-//! states at once).
+//! `ordering` (the steps and the order they run in), `batch` (several
+//! states at once) and `tool` (capsules fixed to the last link, such as a
+//! gripper, checked after the links, state by state).
 
 /// `$body` with the constant `$k` set to the arm's link count `$n` when it
 /// is one of the sizes the check unrolls (1 to 12 links), so that every loop
@@ -59,16 +60,19 @@ mod kinematics;
 mod obstacle_steps;
 mod ordering;
 mod pair_steps;
+mod tool;
 
 use waymaker::{Error, JointLimits, Result, StateValidityChecker};
 
 use wide::f64x4;
 
+use crate::planar_tool::ToolCapsule;
 use crate::scene::{PlanarArm, PlanningScene, RectObstacle};
 use kinematics::{groups_of, LinkSegments};
 use obstacle_steps::obstacle_blocks;
 use ordering::Step;
 use pair_steps::pair_steps;
+use tool::ToolCheck;
 
 /// Arms up to this many links keep their scratch on the stack; longer ones
 /// use a reused thread-local buffer (still no allocation per check).
@@ -113,6 +117,7 @@ pub struct PlanarArmCheckerBuilder {
     margin: f64,
     allowed_pairs: Vec<(usize, usize)>,
     self_collision: bool,
+    tool: Vec<ToolCapsule>,
 }
 
 impl PlanarArmCheckerBuilder {
@@ -148,6 +153,14 @@ impl PlanarArmCheckerBuilder {
         self
     }
 
+    /// Adds capsules fixed to the last link (a tool such as a gripper, see
+    /// [`crate::planar_tool`]), checked against the obstacles and against
+    /// the links not jointed to the last one.
+    pub fn tool(mut self, capsules: impl IntoIterator<Item = ToolCapsule>) -> Self {
+        self.tool.extend(capsules);
+        self
+    }
+
     /// Validates the numbers and precomputes the checker.
     pub fn build(self) -> Result<PlanarArmChecker> {
         let n = self.links.len();
@@ -173,6 +186,16 @@ impl PlanarArmCheckerBuilder {
                 return Err(Error::InvalidInput(format!(
                     "link {i}: radius {} (with safety margin {}) must be finite and >= 0",
                     l.radius, self.margin
+                )));
+            }
+        }
+        for (k, c) in self.tool.iter().enumerate() {
+            let finite = c.a.iter().chain(&c.b).all(|v| v.is_finite());
+            if !(finite && c.radius.is_finite() && c.radius >= 0.0 && c.radius + self.margin >= 0.0)
+            {
+                return Err(Error::InvalidInput(format!(
+                    "tool capsule {k}: ends {:?} {:?} and radius {} (with safety margin {}) must be finite, the radius >= 0",
+                    c.a, c.b, c.radius, self.margin
                 )));
             }
         }
@@ -206,6 +229,17 @@ impl PlanarArmCheckerBuilder {
             .map(Step::Obstacles)
             .chain(pair_steps.into_iter().map(Step::Pairs))
             .collect();
+        let tool = (!self.tool.is_empty()).then(|| {
+            ToolCheck::new(
+                self.base,
+                &self.links,
+                self.tool,
+                &self.obstacles,
+                self.margin,
+                &self.allowed_pairs,
+                self.self_collision,
+            )
+        });
         let mut checker = PlanarArmChecker {
             base: self.base,
             limits,
@@ -213,6 +247,7 @@ impl PlanarArmCheckerBuilder {
             group_lengths,
             margin: self.margin,
             order,
+            tool,
         };
         checker.order_steps_by_rejections();
         Ok(checker)
@@ -232,6 +267,8 @@ pub struct PlanarArmChecker {
     margin: f64,
     /// The steps of the check, the ones that reject most often first.
     order: Vec<Step>,
+    /// The check of the capsules fixed to the last link, if any.
+    tool: Option<ToolCheck>,
 }
 
 impl PlanarArmChecker {
@@ -244,6 +281,7 @@ impl PlanarArmChecker {
             margin: 0.0,
             allowed_pairs: Vec::new(),
             self_collision: true,
+            tool: Vec::new(),
         }
     }
 
@@ -323,7 +361,7 @@ impl StateValidityChecker for PlanarArmChecker {
     /// or with a NaN is invalid.
     #[inline]
     fn is_valid(&self, q: &[f64]) -> bool {
-        self.limits.contains(q) && self.collision_free_one(q)
+        self.limits.contains(q) && self.collision_free_one(q) && self.tool_free(q)
     }
 
     /// Checks several states at once, one per vector lane: the forward
@@ -350,6 +388,12 @@ impl StateValidityChecker for PlanarArmChecker {
 }
 
 impl PlanarArmChecker {
+    /// Whether the tool (if any) is free at `q`.
+    #[inline(always)]
+    fn tool_free(&self, q: &[f64]) -> bool {
+        self.tool.as_ref().is_none_or(|t| !t.touches(q))
+    }
+
     /// Collision test of a state already inside the limits; `groups` is
     /// scratch for exactly the arm's link groups (of known length, so that
     /// the loops unroll).
