@@ -353,7 +353,7 @@ fn the_gripper_carries_the_object_through_a_sweep() {
     let (s, c) = sweep.sin_cos();
     let local = [c * end[0] + s * end[1] - 0.3, -s * end[0] + c * end[1]];
     assert!(
-        local[0] > 0.11 + 0.01 && local[0] < 0.11 + 0.01 + 0.04 && local[1].abs() < 0.03,
+        local[0] > 0.11 + 0.01 && local[0] < 0.11 + 0.01 + 0.04 && local[1].abs() < 0.01,
         "the object left the gripper: at {local:?} in the last link's frame"
     );
 }

@@ -7,9 +7,12 @@
   (fingertip) is the palm's centre, as MoPA-RL's fingertip site.
 
   Sized for the pusher's object, a disc of radius 0.02 (MoPA-RL's is a cube
-  of half-size 0.01, its fingers 0.06 apart and 0.03 long): fingers 0.08
-  apart and 0.04 long, so the disc sits between them with 0.01 to spare on
-  each side and, pressed against the palm, is covered to its far edge.
+  of half-size 0.01, its fingers 0.06 apart and 0.03 long): fingers 0.07
+  apart and 0.04 long, so the disc sits between them with 0.005 to spare on
+  each side and, pressed against the palm, is covered to its far edge. The
+  gap between the fingers (0.05) is narrower than the tasks' smallest
+  obstacle (0.06 across): a gripper that an obstacle fits into can hug it,
+  and such states are pockets the planner rarely finds a way out of.
 
   Capsules are written as cylinders (see planar_arm4.urdf); waymaker-robot
   reads the capsules of links fixed past the last joint as the arm's tool.
@@ -95,18 +98,18 @@
     <origin xyz="0.11 0 0" rpy="0 0 0"/>
   </joint>
   <link name="fingertip">
-    <!-- The palm, from (0, -0.04) to (0, 0.04). -->
+    <!-- The palm, from (0, -0.035) to (0, 0.035). -->
     <collision>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder length="0.08" radius="0.01"/></geometry>
+      <geometry><cylinder length="0.07" radius="0.01"/></geometry>
     </collision>
-    <!-- The fingers, from (0, +-0.04) to (0.04, +-0.04). -->
+    <!-- The fingers, from (0, +-0.035) to (0.04, +-0.035). -->
     <collision>
-      <origin xyz="0.02 0.04 0" rpy="0 1.5707963267948966 0"/>
+      <origin xyz="0.02 0.035 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder length="0.04" radius="0.01"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.02 -0.04 0" rpy="0 1.5707963267948966 0"/>
+      <origin xyz="0.02 -0.035 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder length="0.04" radius="0.01"/></geometry>
     </collision>
   </link>

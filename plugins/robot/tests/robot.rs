@@ -309,9 +309,9 @@ fn the_gripper_urdf_reads_as_a_tool_on_the_last_link() {
     assert_eq!(
         ends,
         vec![
-            [110, -40, 110, 40],
-            [110, -40, 150, -40],
-            [110, 40, 150, 40]
+            [110, -35, 110, 35],
+            [110, -35, 150, -35],
+            [110, 35, 150, 35]
         ]
     );
 
@@ -345,7 +345,7 @@ fn the_gripper_urdf_reads_as_a_tool_on_the_last_link() {
     );
 
     let boxed = PLANAR_ARM4_GRIPPER_URDF.replacen(
-        "<cylinder length=\"0.08\" radius=\"0.01\"/>",
+        "<cylinder length=\"0.07\" radius=\"0.01\"/>",
         "<box size=\"0.02 0.08 0.02\"/>",
         1,
     );
