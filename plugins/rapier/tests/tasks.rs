@@ -623,30 +623,17 @@ fn configs_reject_bad_values_naming_the_field() {
     )
     .unwrap_err();
     assert!(bad.to_string().contains("horizonn"), "{bad}");
-    let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
-        "type = \"pusher-4obs\"\n[physics]\nsubsteps = 0",
-        "t.toml",
-    )
-    .unwrap();
-    let err = cfg.build().err().expect("substeps = 0 is invalid");
-    assert!(err.to_string().contains("physics.substeps"), "{err}");
-    let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
-        "type = \"pusher-4obs\"\n[physics]\nobject_table_friction = -0.5",
-        "t.toml",
-    )
-    .unwrap();
-    let err = cfg.build().err().expect("a negative friction is invalid");
-    assert!(
-        err.to_string().contains("physics.object_table_friction"),
-        "{err}"
-    );
-    let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(
-        "type = \"pusher-4obs\"\narm = \"planar_arm4_gripper\"\narm_urdf = \"a.urdf\"",
-        "t.toml",
-    )
-    .unwrap();
-    let err = cfg.build().err().expect("arm and arm_urdf together");
-    assert!(err.to_string().contains("arm"), "{err}");
+    let build_error = |toml: &str| {
+        let cfg: Box<dyn TaskConfig> = waymaker::config::from_toml_str(toml, "t.toml").unwrap();
+        cfg.build().err().expect(toml).to_string()
+    };
+    let err = build_error("type = \"pusher-4obs\"\n[physics]\nsubsteps = 0");
+    assert!(err.contains("physics.substeps"), "{err}");
+    let err = build_error("type = \"pusher-4obs\"\n[physics]\nobject_table_friction = -0.5");
+    assert!(err.contains("physics.object_table_friction"), "{err}");
+    let err =
+        build_error("type = \"pusher-4obs\"\narm = \"planar_arm4_gripper\"\narm_urdf = \"a.urdf\"");
+    assert!(err.contains("arm: is given with arm_urdf"), "{err}");
     assert!(default_spec("pusher-9obs").is_err());
     // An obstacle is the scene format's rectangle: a degenerate one is
     // refused (a physics body needs a size), a missing angle is 0.

@@ -258,8 +258,10 @@ impl PlanarRobot {
 
     /// Reads the robot from a URDF file.
     pub fn from_urdf_file(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_urdf_str(&text, &path.display().to_string())
+        Self::from_robot_model(
+            &RobotModel::from_urdf_file(path)?,
+            &path.display().to_string(),
+        )
     }
 
     /// The shipped planar 4-link arm, bare ([`PLANAR_ARM4_URDF`]).
@@ -308,8 +310,10 @@ impl PlanarArm {
 
     /// Reads a planar arm from a URDF file.
     pub fn from_urdf_file(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_urdf_str(&text, &path.display().to_string())
+        Self::from_robot_model(
+            &RobotModel::from_urdf_file(path)?,
+            &path.display().to_string(),
+        )
     }
 
     /// The shipped planar 4-link arm ([`PLANAR_ARM4_URDF`]: links of 0.1 m,
@@ -322,8 +326,7 @@ impl PlanarArm {
     /// assert_eq!(arm.joint_limits[1], [-3.0, 3.0]);
     /// ```
     pub fn planar_arm4() -> Self {
-        Self::from_urdf_str(PLANAR_ARM4_URDF, "planar_arm4.urdf")
-            .expect("the shipped URDF is a planar arm")
+        PlanarRobot::planar_arm4().arm
     }
 }
 

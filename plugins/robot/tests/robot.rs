@@ -336,9 +336,12 @@ fn the_gripper_urdf_reads_as_a_tool_on_the_last_link() {
         "<parent link=\"fingertip\"/>\n    <child link=\"link3\"/>",
     ) + &fingertip.replace("<parent link=\"link3\"/>", "<parent link=\"link2\"/>")
         + "</robot>";
-    let err = PlanarRobot::from_urdf_str(&between, "between.urdf")
-        .unwrap_err()
-        .to_string();
+    let robot_error = |text: &str, file: &str| {
+        PlanarRobot::from_urdf_str(text, file)
+            .unwrap_err()
+            .to_string()
+    };
+    let err = robot_error(&between, "between.urdf");
     assert!(
         err.contains("between.urdf") && err.contains("only past its last joint"),
         "{err}"
@@ -349,9 +352,7 @@ fn the_gripper_urdf_reads_as_a_tool_on_the_last_link() {
         "<box size=\"0.02 0.08 0.02\"/>",
         1,
     );
-    let err = PlanarRobot::from_urdf_str(&boxed, "boxed.urdf")
-        .unwrap_err()
-        .to_string();
+    let err = robot_error(&boxed, "boxed.urdf");
     assert!(
         err.contains("boxed.urdf") && err.contains("link fingertip"),
         "{err}"
