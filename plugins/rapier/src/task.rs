@@ -50,6 +50,7 @@ use crate::geometry::{dist, point_segment_distance, Region, MAX_JOINTS};
 use crate::world::{ArmWorld, ObjectSpec, PhysicsSettings};
 use waymaker_robot::planar_tool::LastLinkPose;
 use waymaker_robot::PlanarArm;
+use waymaker_robot::PlanarRobot;
 use waymaker_robot::PlanarTool;
 use waymaker_robot::RectObstacle;
 
@@ -192,15 +193,13 @@ impl TaskSpec {
     /// The static planning scene (the object is manipulable and left out).
     /// The scene format's arm has no tool, so an arm with one is an error.
     pub fn planning_scene(&self) -> Result<PlanningScene> {
-        if !self.tool.capsules.is_empty() {
-            return Err(Error::InvalidInput(format!(
-                "{}: the arm carries a tool, which the scene format's arm cannot hold",
-                self.name
-            )));
-        }
+        let robot = PlanarRobot {
+            arm: self.arm.clone(),
+            tool: self.tool.clone(),
+        };
         Ok(PlanningScene {
             name: self.name.clone(),
-            arm: self.arm.clone(),
+            arm: robot.into_bare_arm(&self.name)?,
             obstacles: self.obstacles.clone(),
             motion_resolution: 0.01,
             time_limit_s: 1.0,

@@ -264,6 +264,20 @@ impl PlanarRobot {
         )
     }
 
+    /// The arm alone, for the bench scene format, whose arm has no tool: a
+    /// robot with tool capsules is an error naming `file`.
+    pub fn into_bare_arm(self, file: &str) -> Result<PlanarArm> {
+        if !self.tool.capsules.is_empty() {
+            return Err(Error::model(
+                file,
+                "<robot>",
+                "links fixed past the last joint carry collision geometry (a tool); \
+                 the bench format's arm has none: read it as a PlanarRobot",
+            ));
+        }
+        Ok(self.arm)
+    }
+
     /// The shipped planar 4-link arm, bare ([`PLANAR_ARM4_URDF`]).
     pub fn planar_arm4() -> Self {
         Self::from_urdf_str(PLANAR_ARM4_URDF, "planar_arm4.urdf")
@@ -291,29 +305,17 @@ impl PlanarArm {
     /// scene format's single `link_radius`); `file` names the source in
     /// errors.
     pub fn from_robot_model(model: &RobotModel, file: &str) -> Result<Self> {
-        let robot = PlanarRobot::from_robot_model(model, file)?;
-        if !robot.tool.capsules.is_empty() {
-            return Err(Error::model(
-                file,
-                "<robot>",
-                "links fixed past the last joint carry collision geometry (a tool); \
-                 the bench format's arm has none: read it as a PlanarRobot",
-            ));
-        }
-        Ok(robot.arm)
+        PlanarRobot::from_robot_model(model, file)?.into_bare_arm(file)
     }
 
     /// Reads a planar arm from URDF text; `file` names it in errors.
     pub fn from_urdf_str(text: &str, file: &str) -> Result<Self> {
-        Self::from_robot_model(&RobotModel::from_urdf_str(text, file)?, file)
+        PlanarRobot::from_urdf_str(text, file)?.into_bare_arm(file)
     }
 
     /// Reads a planar arm from a URDF file.
     pub fn from_urdf_file(path: &std::path::Path) -> Result<Self> {
-        Self::from_robot_model(
-            &RobotModel::from_urdf_file(path)?,
-            &path.display().to_string(),
-        )
+        PlanarRobot::from_urdf_file(path)?.into_bare_arm(&path.display().to_string())
     }
 
     /// The shipped planar 4-link arm ([`PLANAR_ARM4_URDF`]: links of 0.1 m,
