@@ -17,7 +17,7 @@ use waymaker::{
 };
 use waymaker_experiment::{EnvConfig, ExperimentConfig, Schedule, Trainer, TrajectoryReuse};
 use waymaker_plugins::planners::{RrtConnectConfig, SimplifiedConfig, SimplifierConfig};
-use waymaker_plugins::rapier::{PushReward, Pusher4Obs, PusherConfig};
+use waymaker_plugins::rapier::{PhysicsSettings, PushReward, Pusher4Obs, PusherConfig};
 use waymaker_plugins::sac::SacConfig;
 use waymaker_plugins::timing::ToppConfig;
 
@@ -26,10 +26,15 @@ use waymaker_plugins::timing::ToppConfig;
 fn paper_setup() -> ExperimentConfig {
     // The task: push the object (a disc the arm may touch) into the goal
     // among four static obstacles. The planner's checker sees only the
-    // static obstacles, never the object. MoPA-RL's dense reward,
-    // -0.3 d(eef, obj) - 0.9 d(obj, goal) + 150 on success.
+    // static obstacles, never the object. MoPA-RL's gated reward, paid
+    // only within 0.1 m of the object, plus 150 on success; the object
+    // slides on the table with Coulomb friction.
     let task = Pusher4Obs(PusherConfig {
-        reward: PushReward::MopaDense,
+        reward: PushReward::MopaGated,
+        physics: PhysicsSettings {
+            object_table_friction: 0.5,
+            ..PhysicsSettings::default()
+        },
         ..PusherConfig::default()
     });
 
@@ -93,10 +98,10 @@ fn paper_setup() -> ExperimentConfig {
         gamma: None,
     };
 
-    // SAC with the paper's hyperparameters (SacConfig's defaults) and the
-    // reward scale of plain SAC's preset.
+    // SAC with the paper's hyperparameters (SacConfig's defaults) and
+    // MoPA-RL's reward scale for its planner-augmented 2-D agent.
     let agent = SacConfig {
-        reward_scale: 10.0,
+        reward_scale: 0.2,
         ..SacConfig::default()
     };
 

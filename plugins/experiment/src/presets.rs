@@ -15,10 +15,6 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../../../configs/pusher-4obs-mp-sac.toml"),
     ),
     (
-        "pusher-4obs-mp-sac-penalised",
-        include_str!("../../../configs/pusher-4obs-mp-sac-penalised.toml"),
-    ),
-    (
         "pusher-4obs-sac",
         include_str!("../../../configs/pusher-4obs-sac.toml"),
     ),
