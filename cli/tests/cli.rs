@@ -436,6 +436,27 @@ fn compare_trains_every_config_and_seed_and_plots_them() {
         only_a.contains("| a |") && !only_a.contains("| b |"),
         "{only_a}"
     );
+    // --seeds after --from keeps the seed directories 0 to N-1.
+    let out = succeeds(
+        &[
+            "compare",
+            "--from",
+            "results/cmp",
+            "--seeds",
+            "1",
+            "--out",
+            "figs",
+            "--stem",
+            "seed-0",
+        ],
+        dir.path(),
+    );
+    let seed_0 = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        seed_0.contains("| a | 1 |") && seed_0.contains("| b | 1 |"),
+        "{seed_0}"
+    );
+    assert!(table.contains("| a | 2 |"), "{table}");
     let out = waymaker(&["compare", "--from", "nowhere"], dir.path());
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));

@@ -11,6 +11,9 @@ use crate::plots::{save_both, BandGrid, Panel};
 use crate::presets::load;
 use waymaker_experiment::seed_results::{assign_colours, summary_table, CurveKind, TaskRuns};
 
+/// Seeds per config that `compare` trains when `--seeds` is not given.
+const DEFAULT_SEEDS: u64 = 4;
+
 /// Train every config with every seed (separate processes, at most one per
 /// core at a time), then plot success rate (stochastic and deterministic
 /// evaluation, against env steps and against policy interactions) with mean
@@ -25,9 +28,10 @@ pub struct Args {
     /// configs to plot (default: every config found).
     #[arg(required_unless_present = "from")]
     pub configs: Vec<String>,
-    /// Seeds per config (0, 1, ..., N-1).
-    #[arg(long, default_value_t = 4)]
-    pub seeds: u64,
+    /// Seeds per config (0, 1, ..., N-1): trained (default 4), or with
+    /// `--from` the seed directories plotted (default: every one found).
+    #[arg(long)]
+    pub seeds: Option<u64>,
     /// Output directory (runs go to `<out>/<name>/<seed>`; the figures and
     /// the table to `<out>/<stem>.*`).
     #[arg(long, default_value = "runs/compare")]
@@ -57,13 +61,14 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    if args.seeds == 0 {
+    if args.seeds == Some(0) {
         return super::usage("--seeds must be at least 1");
     }
     if args.block == 0 {
         return super::usage("--block must be at least 1 env step");
     }
     let mut tasks = if args.from.is_empty() {
+        let seeds = args.seeds.unwrap_or(DEFAULT_SEEDS);
         let mut names = Vec::new();
         for spec in &args.configs {
             names.push(load(spec)?.name);
@@ -75,7 +80,7 @@ pub fn run(args: Args) -> Result<()> {
                 .max(1);
             let mut queue = Vec::new();
             for (spec, name) in args.configs.iter().zip(&names) {
-                for seed in 0..args.seeds {
+                for seed in 0..seeds {
                     queue.push((
                         spec.clone(),
                         seed,
@@ -85,12 +90,12 @@ pub fn run(args: Args) -> Result<()> {
             }
             run_all(queue, jobs, args.total_env_steps)?;
         }
-        vec![TaskRuns::read_named(&args.out, &names, args.seeds)?]
+        vec![TaskRuns::read_named(&args.out, &names, seeds)?]
     } else {
         let mut tasks = args
             .from
             .iter()
-            .map(|d| TaskRuns::read_dir(d))
+            .map(|d| TaskRuns::read_dir(d, args.seeds))
             .collect::<waymaker::Result<Vec<_>>>()?;
         if !args.configs.is_empty() {
             for t in &mut tasks {

@@ -124,13 +124,19 @@ impl SeedRun {
 
 impl TaskRuns {
     /// Every `<config>/<seed>/` under `dir` that holds an `eval.csv`,
-    /// configs and seeds in name order; an error when there is none.
-    pub fn read_dir(dir: &Path) -> Result<Self> {
+    /// configs and seeds in name order; with `seeds = Some(n)` only the
+    /// seed directories named `0` to `n - 1`. An error when there is none.
+    pub fn read_dir(dir: &Path, seeds: Option<u64>) -> Result<Self> {
         let mut configs = Vec::new();
         for config_dir in sorted_subdirs(dir)? {
             let mut runs = Vec::new();
             for seed_dir in sorted_subdirs(&config_dir)? {
-                if seed_dir.join("eval.csv").exists() {
+                let wanted = seeds.is_none_or(|n| {
+                    file_name(&seed_dir)
+                        .parse::<u64>()
+                        .is_ok_and(|seed| seed < n)
+                });
+                if wanted && seed_dir.join("eval.csv").exists() {
                     runs.push(SeedRun::read(&seed_dir)?);
                 }
             }
