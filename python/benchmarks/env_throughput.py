@@ -5,7 +5,11 @@ Prints one JSON object. For each config: the Rust loop
 Python, and the vector env at N = 1, 2, 8, all on the same uniformly random
 actions, with their ratios to the Rust loop. Each vector env is also
 compared with the same N environments stepped in Rust on the same threads
-with no Python and no barrier between steps (``VectorEnv.run_actions``):
+with no Python, in lock-step (``VectorEnv.run_actions_lockstep``, the best
+a lock-step ``step`` can do: each row waits for its slowest environment)
+and with no barrier between steps (``VectorEnv.run_actions``). The
+asynchronous API (``async_reset``/``send``/``recv``, a batch of N/2) is
+measured at N = 2 and 8 against the latter.
 ``per_core_vs_rust`` divides the fastest of the repeats by the cores used
 and the single-thread Rust loop, which a busy second core slows down by
 itself (shared caches, clock, a virtual machine's neighbours);
@@ -54,12 +58,34 @@ def vector_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[in
     vec.reset(seed=seed)
     rows = len(actions) // n
     batched = actions[: rows * n].reshape(rows, n, -1)
-    steps = 0
+    # The durations are added up after the loop: a NumPy reduction per step
+    # costs about 2 us, a tenth of a plain-SAC env step's share per core.
+    durations = []
     started = time.perf_counter()
     for a in batched:
         _, _, _, _, info = vec.step(a)
-        steps += int(info["duration"].sum())
-    return steps, time.perf_counter() - started
+        durations.append(info["duration"])
+    seconds = time.perf_counter() - started
+    return int(np.sum(durations)), seconds
+
+
+def async_loop(
+    config: str, actions: np.ndarray, seed: int, n: int, batch: int
+) -> tuple[int, float]:
+    """The asynchronous API: each ``recv`` takes the first ``batch`` copies
+    to finish and sends them their next actions; the env steps of the
+    results received count."""
+    vec = waymaker.vector(config, n, batch_size=batch)
+    vec.async_reset(seed=seed)
+    durations = []
+    started = time.perf_counter()
+    _, _, _, _, info = vec.recv()
+    for k in range(0, len(actions) - batch + 1, batch):
+        vec.send(actions[k : k + batch], info["env_id"])
+        _, _, _, _, info = vec.recv()
+        durations.append(info["duration"])
+    seconds = time.perf_counter() - started
+    return int(np.sum(durations)), seconds
 
 
 def rust_parallel_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[int, float]:
@@ -67,6 +93,13 @@ def rust_parallel_loop(config: str, actions: np.ndarray, seed: int, n: int) -> t
     vec.reset(seed=seed)
     rows = len(actions) // n
     return vec.unwrapped._env.run_actions(actions[: rows * n].reshape(rows, n, -1))
+
+
+def rust_lockstep_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[int, float]:
+    vec = waymaker.vector(config, n)
+    vec.reset(seed=seed)
+    rows = len(actions) // n
+    return vec.unwrapped._env.run_actions_lockstep(actions[: rows * n].reshape(rows, n, -1))
 
 
 def mujoco_loop(actions: int, seed: int) -> dict | None:
@@ -87,6 +120,16 @@ def mujoco_loop(actions: int, seed: int) -> dict | None:
     return {"env_steps": actions, "seconds": seconds, "env_steps_per_s": actions / seconds}
 
 
+def rate(run: tuple[int, float]) -> float:
+    """Env steps per second of a loop's ``(env_steps, seconds)``."""
+    return run[0] / run[1]
+
+
+def threads_used(n: int) -> int:
+    """The threads a vector env of ``n`` copies steps on by default."""
+    return min(n, os.cpu_count() or 1)
+
+
 def fastest(repeats: int, loop, *args) -> tuple[int, float]:
     """The run with the most env steps per second of ``repeats`` runs of
     ``loop(*args)`` (as ``timeit`` reports its best: the others measured
@@ -102,29 +145,48 @@ def measure(config: str, n_actions: int, seed: int, repeats: int) -> dict:
     rust_rate = rust_steps / rust_s
     result = {"rust": {"env_steps": rust_steps, "seconds": rust_s, "env_steps_per_s": rust_rate}}
     steps, seconds = fastest(repeats, python_loop, config, actions, seed)
-    rate = steps / seconds
     result["python_env"] = {
         "env_steps": steps,
         "seconds": seconds,
-        "env_steps_per_s": rate,
-        "slowdown_vs_rust": rust_rate / rate,
+        "env_steps_per_s": steps / seconds,
+        "slowdown_vs_rust": rust_rate / (steps / seconds),
     }
     for n in (1, 2, 8):
         # Vector env and Rust at the same parallelism, alternated, so that
-        # each pair meets the same state of a noisy machine (a virtual
+        # each run meets the same state of a noisy machine (a virtual
         # machine's second core runs from 0.6x to 1x its own speed).
-        pairs = []
-        for _ in range(repeats):
-            steps, seconds = vector_loop(config, actions, seed, n)
-            ref_steps, ref_seconds = rust_parallel_loop(config, actions, seed, n)
-            pairs.append((steps / seconds, ref_steps / ref_seconds))
-        rate = max(p[0] for p in pairs)
-        threads = min(n, os.cpu_count() or 1)
+        runs = [
+            (
+                rate(vector_loop(config, actions, seed, n)),
+                rate(rust_parallel_loop(config, actions, seed, n)),
+                rate(rust_lockstep_loop(config, actions, seed, n)),
+            )
+            for _ in range(repeats)
+        ]
+        vector, parallel, lockstep = (max(r[j] for r in runs) for j in range(3))
         result[f"vector_env_{n}"] = {
-            "env_steps_per_s": rate,
-            "per_core_vs_rust": rate / threads / rust_rate,
-            "rust_parallel_env_steps_per_s": max(p[1] for p in pairs),
-            "vs_rust_parallel": statistics.median(p[0] / p[1] for p in pairs),
+            "env_steps_per_s": vector,
+            "per_core_vs_rust": vector / threads_used(n) / rust_rate,
+            "rust_parallel_env_steps_per_s": parallel,
+            "vs_rust_parallel": statistics.median(r[0] / r[1] for r in runs),
+            "rust_lockstep_env_steps_per_s": lockstep,
+            "rust_lockstep_per_core_vs_rust": lockstep / threads_used(n) / rust_rate,
+        }
+    for n in (2, 8):
+        batch = n // 2
+        runs = [
+            (
+                rate(async_loop(config, actions, seed, n, batch)),
+                rate(rust_parallel_loop(config, actions, seed, n)),
+            )
+            for _ in range(repeats)
+        ]
+        vector = max(r[0] for r in runs)
+        result[f"async_vector_env_{n}"] = {
+            "batch_size": batch,
+            "env_steps_per_s": vector,
+            "per_core_vs_rust": vector / threads_used(n) / rust_rate,
+            "vs_rust_parallel": statistics.median(r[0] / r[1] for r in runs),
         }
     return result
 

@@ -1,0 +1,281 @@
+//! The asynchronous side of the vector env: environments stepped by worker
+//! threads as their actions arrive, their results handed back in the order
+//! they finish (EnvPool's `send`/`recv`), so that no environment waits for
+//! the slowest one of a batch.
+//!
+//! A semi-MDP step takes from one env step (a direct step) to dozens (a
+//! planned motion), so a lock-step `step` of several environments waits for
+//! its longest one. Here a caller sends actions for some environments,
+//! receives the first `batch_size` results to finish, and sends those
+//! environments their next actions while the others are still stepping.
+//! Each environment's trajectory depends only on its own actions, so only
+//! the order of the results depends on timing.
+//!
+//! The caller of [`EnvPool::recv`] steps queued environments itself while
+//! it waits, and idle workers spin for a while before they sleep, so a
+//! hand-over costs microseconds rather than a thread wake-up.
+
+use std::collections::VecDeque;
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::PyResult;
+
+use crate::vector_env::{advance, SubEnv, SubStep};
+
+/// How long an idle worker, or a caller waiting in [`EnvPool::recv`],
+/// spins before it sleeps: longer than the Python work between two calls
+/// of a tight loop, short enough not to hold a core through an agent's
+/// update.
+const SPIN: Duration = Duration::from_micros(200);
+
+/// The longest sleep before a sleeper looks again (a bound on a missed
+/// wake-up, which the counters below make unlikely).
+const NAP: Duration = Duration::from_millis(1);
+
+/// An environment's step result, by environment index.
+pub(crate) type Finished = (usize, PyResult<SubStep>);
+
+/// Work and results, behind one lock.
+struct Queue {
+    /// Environments to step and their actions, first sent first.
+    jobs: VecDeque<(usize, Vec<f64>)>,
+    /// Results not yet received, first finished first.
+    results: VecDeque<Finished>,
+    /// Environments sent (or reset) and not yet received.
+    in_flight: Vec<bool>,
+}
+
+/// What the workers and the caller share.
+struct Shared {
+    envs: Arc<[Mutex<SubEnv>]>,
+    queue: Mutex<Queue>,
+    /// Jobs in the queue, for spinning without the lock.
+    queued: AtomicUsize,
+    /// Results in the queue, for spinning without the lock.
+    finished: AtomicUsize,
+    /// Workers asleep on `work`, and callers asleep on `done`: a notify is
+    /// a system call, made only when someone sleeps.
+    sleeping_workers: AtomicUsize,
+    sleeping_callers: AtomicUsize,
+    work: Condvar,
+    done: Condvar,
+    shutdown: AtomicBool,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Queue> {
+        self.queue.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The next queued job, if any.
+    fn take_job(&self) -> Option<(usize, Vec<f64>)> {
+        if self.queued.load(Ordering::SeqCst) == 0 {
+            return None;
+        }
+        let job = self.lock().jobs.pop_front();
+        if job.is_some() {
+            self.queued.fetch_sub(1, Ordering::SeqCst);
+        }
+        job
+    }
+
+    /// Steps environment `i` and queues its result; a panic inside the
+    /// environment becomes an error result rather than a lost job.
+    fn run(&self, (i, action): (usize, Vec<f64>)) {
+        let result = panic::catch_unwind(AssertUnwindSafe(|| {
+            let mut env = self.envs[i].lock().unwrap_or_else(|p| p.into_inner());
+            advance(&mut env, &action)
+        }))
+        .unwrap_or_else(|_| {
+            Err(PyRuntimeError::new_err(format!(
+                "environment {i} panicked while stepping"
+            )))
+        });
+        self.lock().results.push_back((i, result));
+        self.finished.fetch_add(1, Ordering::SeqCst);
+        if self.sleeping_callers.load(Ordering::SeqCst) > 0 {
+            let _queue = self.lock();
+            self.done.notify_all();
+        }
+    }
+
+    /// A worker's life: take jobs until shutdown, spinning for [`SPIN`]
+    /// after the last one before sleeping.
+    fn work(&self) {
+        let mut idle_since = Instant::now();
+        while !self.shutdown.load(Ordering::SeqCst) {
+            if let Some(job) = self.take_job() {
+                self.run(job);
+                idle_since = Instant::now();
+            } else if idle_since.elapsed() < SPIN {
+                std::hint::spin_loop();
+            } else {
+                let queue = self.lock();
+                self.sleeping_workers.fetch_add(1, Ordering::SeqCst);
+                if queue.jobs.is_empty() && !self.shutdown.load(Ordering::SeqCst) {
+                    drop(
+                        self.work
+                            .wait_timeout(queue, NAP)
+                            .unwrap_or_else(|p| p.into_inner()),
+                    );
+                }
+                self.sleeping_workers.fetch_sub(1, Ordering::SeqCst);
+            }
+        }
+    }
+}
+
+/// Worker threads stepping the environments of a vector env as their
+/// actions are sent (see the [module](self) documentation).
+pub(crate) struct EnvPool {
+    shared: Arc<Shared>,
+    workers: Vec<JoinHandle<()>>,
+}
+
+impl EnvPool {
+    /// A pool over `envs` with `workers` threads beside the caller of
+    /// [`recv`](Self::recv).
+    pub(crate) fn new(envs: Arc<[Mutex<SubEnv>]>, workers: usize) -> std::io::Result<Self> {
+        let n = envs.len();
+        let shared = Arc::new(Shared {
+            envs,
+            queue: Mutex::new(Queue {
+                jobs: VecDeque::new(),
+                results: VecDeque::new(),
+                in_flight: vec![false; n],
+            }),
+            queued: AtomicUsize::new(0),
+            finished: AtomicUsize::new(0),
+            sleeping_workers: AtomicUsize::new(0),
+            sleeping_callers: AtomicUsize::new(0),
+            work: Condvar::new(),
+            done: Condvar::new(),
+            shutdown: AtomicBool::new(false),
+        });
+        let mut pool = Self {
+            shared,
+            workers: Vec::with_capacity(workers),
+        };
+        for k in 0..workers {
+            let shared = Arc::clone(&pool.shared);
+            let handle = thread::Builder::new()
+                .name(format!("waymaker-env-pool-{k}"))
+                .spawn(move || shared.work())?;
+            pool.workers.push(handle);
+        }
+        Ok(pool)
+    }
+
+    /// How many environments were sent or reset and not yet received.
+    pub(crate) fn in_flight(&self) -> usize {
+        self.shared.lock().in_flight.iter().filter(|&&f| f).count()
+    }
+
+    /// Queues a step of each environment of `jobs` with its action. Refused
+    /// (nothing queued) for an index out of range or an environment whose
+    /// last result has not been received.
+    pub(crate) fn send(&self, jobs: Vec<(usize, Vec<f64>)>) -> Result<(), String> {
+        let mut queue = self.shared.lock();
+        let n = queue.in_flight.len();
+        let mut seen = vec![false; n];
+        for &(i, _) in &jobs {
+            if i >= n {
+                return Err(format!("env_id: {i} out of range; expected 0..{n}"));
+            }
+            if queue.in_flight[i] || seen[i] {
+                return Err(format!(
+                    "env_id: environment {i} is still stepping or its result \
+                     has not been received (recv it before sending it again)"
+                ));
+            }
+            seen[i] = true;
+        }
+        let count = jobs.len();
+        for (i, action) in jobs {
+            queue.in_flight[i] = true;
+            queue.jobs.push_back((i, action));
+        }
+        self.shared.queued.fetch_add(count, Ordering::SeqCst);
+        drop(queue);
+        if self.shared.sleeping_workers.load(Ordering::SeqCst) > 0 {
+            let _queue = self.shared.lock();
+            self.shared.work.notify_all();
+        }
+        Ok(())
+    }
+
+    /// Queues results that are already known (the first observations of
+    /// a reset), as if their environments had been sent and had finished.
+    /// The caller makes sure none of them is in flight.
+    pub(crate) fn push_finished(&self, finished: Vec<Finished>) {
+        let mut queue = self.shared.lock();
+        let count = finished.len();
+        for (i, result) in finished {
+            queue.in_flight[i] = true;
+            queue.results.push_back((i, result));
+        }
+        self.shared.finished.fetch_add(count, Ordering::SeqCst);
+    }
+
+    /// The first `batch_size` results to finish, stepping queued
+    /// environments on this thread while it waits. Refused when fewer than
+    /// `batch_size` environments are in flight (it would wait forever).
+    pub(crate) fn recv(&self, batch_size: usize) -> Result<Vec<Finished>, String> {
+        let shared = &self.shared;
+        let in_flight = self.in_flight();
+        if batch_size == 0 || batch_size > in_flight {
+            return Err(format!(
+                "batch_size: {batch_size} results asked for, {in_flight} environments \
+                 sent and not yet received; expected 1..={in_flight}"
+            ));
+        }
+        let mut waiting_since = Instant::now();
+        loop {
+            if shared.finished.load(Ordering::SeqCst) >= batch_size {
+                let mut queue = shared.lock();
+                let batch: Vec<Finished> = queue.results.drain(..batch_size).collect();
+                for (i, _) in &batch {
+                    queue.in_flight[*i] = false;
+                }
+                shared.finished.fetch_sub(batch_size, Ordering::SeqCst);
+                return Ok(batch);
+            }
+            if let Some(job) = shared.take_job() {
+                shared.run(job);
+                waiting_since = Instant::now();
+            } else if waiting_since.elapsed() < SPIN {
+                std::hint::spin_loop();
+            } else {
+                let queue = shared.lock();
+                shared.sleeping_callers.fetch_add(1, Ordering::SeqCst);
+                if queue.results.len() < batch_size && queue.jobs.is_empty() {
+                    drop(
+                        shared
+                            .done
+                            .wait_timeout(queue, NAP)
+                            .unwrap_or_else(|p| p.into_inner()),
+                    );
+                }
+                shared.sleeping_callers.fetch_sub(1, Ordering::SeqCst);
+            }
+        }
+    }
+}
+
+impl Drop for EnvPool {
+    fn drop(&mut self) {
+        self.shared.shutdown.store(true, Ordering::SeqCst);
+        {
+            let _queue = self.shared.lock();
+            self.shared.work.notify_all();
+        }
+        for worker in self.workers.drain(..) {
+            let _ = worker.join();
+        }
+    }
+}
