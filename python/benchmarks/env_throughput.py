@@ -73,19 +73,34 @@ def async_loop(
     config: str, actions: np.ndarray, seed: int, n: int, batch: int
 ) -> tuple[int, float]:
     """The asynchronous API: each ``recv`` takes the first ``batch`` copies
-    to finish and sends them their next actions; the env steps of the
-    results received count."""
+    to finish and sends each its next action. Copy ``i`` takes column ``i``
+    of the actions in order, as in ``vector_loop`` and the Rust references,
+    so that every copy follows the same trajectory in all of them."""
     vec = waymaker.vector(config, n, batch_size=batch)
     vec.async_reset(seed=seed)
+    rows = len(actions) // n
+    # Each copy's actions, contiguous; Python ints for the bookkeeping
+    # (NumPy's fancy indexing costs microseconds a call, a tenth of a
+    # direct step).
+    columns = actions[: rows * n].reshape(rows, n, -1).swapaxes(0, 1)
+    per_copy = [np.ascontiguousarray(c) for c in columns]
+    taken = [0] * n
+    in_flight = n
     durations = []
     started = time.perf_counter()
-    _, _, _, _, info = vec.recv()
-    for k in range(0, len(actions) - batch + 1, batch):
-        vec.send(actions[k : k + batch], info["env_id"])
-        _, _, _, _, info = vec.recv()
+    while in_flight:
+        _, _, _, _, info = vec.recv(min(batch, in_flight))
         durations.append(info["duration"])
+        ids = info["env_id"].tolist()
+        in_flight -= len(ids)
+        ids = [i for i in ids if taken[i] < rows]
+        if ids:
+            vec.send(np.stack([per_copy[i][taken[i]] for i in ids]), ids)
+            for i in ids:
+                taken[i] += 1
+            in_flight += len(ids)
     seconds = time.perf_counter() - started
-    return int(np.sum(durations)), seconds
+    return int(np.concatenate(durations).sum()), seconds
 
 
 def rust_parallel_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[int, float]:
