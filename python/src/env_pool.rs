@@ -104,28 +104,42 @@ impl Shared {
         }
     }
 
-    /// A worker's life: take jobs until shutdown, spinning for [`SPIN`]
-    /// after the last one before sleeping.
-    fn work(&self) {
-        let mut idle_since = Instant::now();
-        while !self.shutdown.load(Ordering::SeqCst) {
-            if let Some(job) = self.take_job() {
-                self.run(job);
-                idle_since = Instant::now();
-            } else if idle_since.elapsed() < SPIN {
-                std::hint::spin_loop();
-            } else {
-                let queue = self.lock();
-                self.sleeping_workers.fetch_add(1, Ordering::SeqCst);
-                if queue.jobs.is_empty() && !self.shutdown.load(Ordering::SeqCst) {
-                    drop(
-                        self.work
-                            .wait_timeout(queue, NAP)
-                            .unwrap_or_else(|p| p.into_inner()),
-                    );
-                }
-                self.sleeping_workers.fetch_sub(1, Ordering::SeqCst);
+    /// One round of waiting: steps a queued job if there is one;
+    /// otherwise spins until [`SPIN`] has passed since `since`, then sleeps
+    /// on `wake` (counted in `sleepers`) for at most [`NAP`], if
+    /// `still_waiting` says so once the lock is held.
+    fn work_or_wait(
+        &self,
+        since: &mut Instant,
+        sleepers: &AtomicUsize,
+        wake: &Condvar,
+        still_waiting: impl Fn(&Queue) -> bool,
+    ) {
+        if let Some(job) = self.take_job() {
+            self.run(job);
+            *since = Instant::now();
+        } else if since.elapsed() < SPIN {
+            std::hint::spin_loop();
+        } else {
+            let queue = self.lock();
+            sleepers.fetch_add(1, Ordering::SeqCst);
+            if still_waiting(&queue) {
+                drop(
+                    wake.wait_timeout(queue, NAP)
+                        .unwrap_or_else(|p| p.into_inner()),
+                );
             }
+            sleepers.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+
+    /// A worker's life: take jobs until shutdown.
+    fn work(&self) {
+        let mut since = Instant::now();
+        while !self.shutdown.load(Ordering::SeqCst) {
+            self.work_or_wait(&mut since, &self.sleeping_workers, &self.work, |queue| {
+                queue.jobs.is_empty() && !self.shutdown.load(Ordering::SeqCst)
+            });
         }
     }
 }
@@ -245,24 +259,12 @@ impl EnvPool {
                 shared.finished.fetch_sub(batch_size, Ordering::SeqCst);
                 return Ok(batch);
             }
-            if let Some(job) = shared.take_job() {
-                shared.run(job);
-                waiting_since = Instant::now();
-            } else if waiting_since.elapsed() < SPIN {
-                std::hint::spin_loop();
-            } else {
-                let queue = shared.lock();
-                shared.sleeping_callers.fetch_add(1, Ordering::SeqCst);
-                if queue.results.len() < batch_size && queue.jobs.is_empty() {
-                    drop(
-                        shared
-                            .done
-                            .wait_timeout(queue, NAP)
-                            .unwrap_or_else(|p| p.into_inner()),
-                    );
-                }
-                shared.sleeping_callers.fetch_sub(1, Ordering::SeqCst);
-            }
+            shared.work_or_wait(
+                &mut waiting_since,
+                &shared.sleeping_callers,
+                &shared.done,
+                |queue| queue.results.len() < batch_size && queue.jobs.is_empty(),
+            );
         }
     }
 }

@@ -77,13 +77,19 @@ class WaymakerVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        return self._env.reset(self._first_seed(seed)), {}
+
+    def _first_seed(self, seed: int | None) -> int | None:
+        """The seed of copy 0 for a reset with ``seed`` (Gymnasium's
+        seeding: the first reset without one draws one), or ``None`` to go
+        on with each copy's stream of episode seeds."""
         if seed is not None and not isinstance(seed, (int, np.integer)):
             raise ValueError(f"seed: expected one int (copy i gets seed + i), got {seed!r}")
         self._np_random, self._np_random_seed = seeding.np_random(seed)
         if seed is None and not self._seeded:
             seed = int(self._np_random.integers(0, 2**62))
         self._seeded = True
-        return self._env.reset(None if seed is None else int(seed)), {}
+        return None if seed is None else int(seed)
 
     def step(
         self, actions: np.ndarray
@@ -94,13 +100,7 @@ class WaymakerVectorEnv(VectorEnv):
     def async_reset(self, *, seed: int | None = None) -> None:
         """Resets every copy as ``reset`` does and queues their first
         observations for ``recv``."""
-        if seed is not None and not isinstance(seed, (int, np.integer)):
-            raise ValueError(f"seed: expected one int (copy i gets seed + i), got {seed!r}")
-        self._np_random, self._np_random_seed = seeding.np_random(seed)
-        if seed is None and not self._seeded:
-            seed = int(self._np_random.integers(0, 2**62))
-        self._seeded = True
-        self._env.async_reset(None if seed is None else int(seed))
+        self._env.async_reset(self._first_seed(seed))
 
     def send(self, actions: np.ndarray, env_id: np.ndarray) -> None:
         """Steps copy ``env_id[k]`` with ``actions[k]``, returning at once."""
