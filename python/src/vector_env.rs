@@ -180,21 +180,22 @@ impl VectorEnv {
     /// threads; the results in the environments' order.
     fn step_all(&self, actions: ArrayView2<'_, f64>) -> PyResult<Vec<SubStep>> {
         let n = self.envs.len();
-        // With a thread for every environment the order cannot shorten
-        // the step.
-        let order: Vec<usize> = if n > self.threads.len() + 1 {
-            self.longest_first(actions)
-        } else {
-            (0..n).collect()
-        };
         let slots: Vec<Mutex<Option<PyResult<SubStep>>>> =
             self.envs.iter().map(|_| Mutex::new(None)).collect();
-        self.threads.for_each_index(n, |k| {
-            let i = order[k];
+        let run = |i: usize| {
             let mut sub = self.envs[i].lock().unwrap_or_else(|p| p.into_inner());
             let result = advance(&mut sub, &actions.row(i).to_vec());
             *slots[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(result);
-        });
+        };
+        if n <= self.threads.len() + 1 {
+            // A thread for every environment: each stays on its thread,
+            // and its caches, from step to step; no order can shorten the
+            // step.
+            self.threads.for_each_index_pinned(n, run);
+        } else {
+            let order = self.longest_first(actions);
+            self.threads.for_each_index(n, |k| run(order[k]));
+        }
         slots
             .into_iter()
             .map(|slot| {

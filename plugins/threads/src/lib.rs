@@ -339,6 +339,43 @@ impl HelperThreads {
             panic!("a helper thread panicked");
         }
     }
+
+    /// Calls `f(i)` once for every `i` in `0..n`, each index on its own
+    /// thread: index 0 on the caller, index `k` on helper `k - 1`, the same
+    /// thread for the same index at every call, so that work touching the
+    /// same data at every call finds it in that thread's caches (an
+    /// environment stepped by whichever thread came first would move
+    /// between cores at every step). With more indices than threads it is
+    /// [`for_each_index`](Self::for_each_index).
+    ///
+    /// # Panics
+    /// If a call panics (after every thread has finished).
+    pub fn for_each_index_pinned<F>(&self, n: usize, f: F)
+    where
+        F: Fn(usize) + Sync,
+    {
+        if n > self.helpers.len() + 1 {
+            return self.for_each_index(n, f);
+        }
+        if n == 0 {
+            return;
+        }
+        let f = &f;
+        let pending: Vec<Pending<'_>> = self.helpers[..n - 1]
+            .iter()
+            .enumerate()
+            .map(|(k, h)| h.slot.submit(Box::new(move || f(k + 1))))
+            .collect();
+        // A panic here leaves `pending`'s drop to wait for the helpers.
+        f(0);
+        let panicked = pending
+            .into_iter()
+            .map(Pending::finish)
+            .fold(false, |any, p| any | p);
+        if panicked {
+            panic!("a helper thread panicked");
+        }
+    }
 }
 
 #[cfg(test)]
@@ -423,6 +460,36 @@ mod tests {
             calls.lock().unwrap().push(i);
         });
         assert_eq!(calls.into_inner().unwrap(), vec![0, 1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn for_each_index_pinned_runs_each_index_on_the_same_thread_every_call() {
+        let threads = HelperThreads::new(2, "test-pinned", || {}).unwrap();
+        let caller = thread::current().id();
+        let mut first: Option<Vec<thread::ThreadId>> = None;
+        for _ in 0..50 {
+            let ids: Vec<Mutex<Option<thread::ThreadId>>> =
+                (0..3).map(|_| Mutex::new(None)).collect();
+            threads.for_each_index_pinned(3, |i| {
+                *ids[i].lock().unwrap() = Some(thread::current().id());
+            });
+            let ids: Vec<thread::ThreadId> = ids
+                .into_iter()
+                .map(|m| m.into_inner().unwrap().unwrap())
+                .collect();
+            assert_eq!(ids[0], caller);
+            assert!(ids[1] != ids[0] && ids[2] != ids[0] && ids[1] != ids[2]);
+            match &first {
+                None => first = Some(ids),
+                Some(f) => assert_eq!(f, &ids),
+            }
+        }
+        // More indices than threads: every index once, as for_each_index.
+        let seen: Vec<AtomicUsize> = (0..7).map(|_| AtomicUsize::new(0)).collect();
+        threads.for_each_index_pinned(7, |i| {
+            seen[i].fetch_add(1, Ordering::Relaxed);
+        });
+        assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
     }
 
     #[test]
