@@ -140,6 +140,20 @@ impl Drop for Pending<'_> {
     }
 }
 
+/// Waits for every queued job.
+///
+/// # Panics
+/// If one of them panicked (after all have finished).
+fn finish_all(pending: Vec<Pending<'_>>) {
+    let panicked = pending
+        .into_iter()
+        .map(Pending::finish)
+        .fold(false, |any, p| any | p);
+    if panicked {
+        panic!("a helper thread panicked");
+    }
+}
+
 /// One helper thread and its slot.
 struct Helper {
     slot: Arc<Slot>,
@@ -331,13 +345,7 @@ impl HelperThreads {
         // A panic here stops the caller taking indices; `pending`'s drop
         // then waits for the helpers before the borrows above go away.
         work();
-        let panicked = pending
-            .into_iter()
-            .map(Pending::finish)
-            .fold(false, |any, p| any | p);
-        if panicked {
-            panic!("a helper thread panicked");
-        }
+        finish_all(pending);
     }
 
     /// Calls `f(i)` once for every `i` in `0..n`, each index on its own
@@ -368,13 +376,7 @@ impl HelperThreads {
             .collect();
         // A panic here leaves `pending`'s drop to wait for the helpers.
         f(0);
-        let panicked = pending
-            .into_iter()
-            .map(Pending::finish)
-            .fold(false, |any, p| any | p);
-        if panicked {
-            panic!("a helper thread panicked");
-        }
+        finish_all(pending);
     }
 }
 
