@@ -53,11 +53,17 @@ def rust_loop(config: str, actions: np.ndarray, seed: int) -> tuple[int, float]:
     return env.unwrapped._env.run_actions(actions)
 
 
+def rows_of(actions: np.ndarray, n: int) -> np.ndarray:
+    """``actions`` as ``[rows, n, action_dim]``: copy ``i`` of a vector env
+    takes column ``i``, in order, in every loop below."""
+    rows = len(actions) // n
+    return actions[: rows * n].reshape(rows, n, -1)
+
+
 def vector_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[int, float]:
     vec = waymaker.vector(config, n)
     vec.reset(seed=seed)
-    rows = len(actions) // n
-    batched = actions[: rows * n].reshape(rows, n, -1)
+    batched = rows_of(actions, n)
     # The durations are added up after the loop: a NumPy reduction per step
     # costs about 2 us, a tenth of a plain-SAC env step's share per core.
     durations = []
@@ -66,7 +72,7 @@ def vector_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[in
         _, _, _, _, info = vec.step(a)
         durations.append(info["duration"])
     seconds = time.perf_counter() - started
-    return int(np.sum(durations)), seconds
+    return int(np.concatenate(durations).sum()), seconds
 
 
 def async_loop(
@@ -78,11 +84,11 @@ def async_loop(
     so that every copy follows the same trajectory in all of them."""
     vec = waymaker.vector(config, n, batch_size=batch)
     vec.async_reset(seed=seed)
-    rows = len(actions) // n
+    columns = rows_of(actions, n).swapaxes(0, 1)
+    rows = columns.shape[1]
     # Each copy's actions, contiguous; Python ints for the bookkeeping
     # (NumPy's fancy indexing costs microseconds a call, a tenth of a
     # direct step).
-    columns = actions[: rows * n].reshape(rows, n, -1).swapaxes(0, 1)
     per_copy = [np.ascontiguousarray(c) for c in columns]
     taken = [0] * n
     in_flight = n
@@ -106,15 +112,13 @@ def async_loop(
 def rust_parallel_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[int, float]:
     vec = waymaker.vector(config, n)
     vec.reset(seed=seed)
-    rows = len(actions) // n
-    return vec.unwrapped._env.run_actions(actions[: rows * n].reshape(rows, n, -1))
+    return vec.unwrapped._env.run_actions(rows_of(actions, n))
 
 
 def rust_lockstep_loop(config: str, actions: np.ndarray, seed: int, n: int) -> tuple[int, float]:
     vec = waymaker.vector(config, n)
     vec.reset(seed=seed)
-    rows = len(actions) // n
-    return vec.unwrapped._env.run_actions_lockstep(actions[: rows * n].reshape(rows, n, -1))
+    return vec.unwrapped._env.run_actions_lockstep(rows_of(actions, n))
 
 
 def mujoco_loop(actions: int, seed: int) -> dict | None:

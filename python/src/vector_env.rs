@@ -5,7 +5,7 @@
 use std::sync::{Arc, Mutex};
 
 use numpy::ndarray::{ArrayView2, Axis};
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{Element, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -80,48 +80,66 @@ type Batch<'py> = (
     Bound<'py, PyDict>,
 );
 
+/// One value of every result, as an array that owns its memory (filled
+/// from a slice: one Python object, where `from_vec` adds a container
+/// object per array).
+fn column<'py, T: Element>(
+    py: Python<'py>,
+    results: &[SubStep],
+    f: impl Fn(&SubStep) -> T,
+) -> Bound<'py, PyArray1<T>> {
+    PyArray1::from_slice(py, &results.iter().map(f).collect::<Vec<_>>())
+}
+
+/// The observations `rows`, each `obs_dim` long, as one float32 array
+/// with a row each.
+fn observation_rows<'py, 'a>(
+    py: Python<'py>,
+    rows: impl ExactSizeIterator<Item = &'a [f64]>,
+    obs_dim: usize,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let n = rows.len();
+    let obs: Vec<f32> = rows.flat_map(|r| r.iter().map(|&x| x as f32)).collect();
+    let obs = ArrayView2::from_shape((n, obs_dim), &obs[..])
+        .map_err(|e| PyRuntimeError::new_err(format!("observations: {e}")))?;
+    Ok(PyArray2::from_array(py, &obs))
+}
+
+/// The arrays of a `step` or `recv` batch from its results.
 fn to_python<'py>(
     py: Python<'py>,
     results: &[SubStep],
     obs_dim: usize,
     env_ids: Option<&[i64]>,
 ) -> PyResult<Batch<'py>> {
-    // Arrays that own their memory, filled from slices: one Python object
-    // each (`from_vec` would add a container object per array).
-    let column = |f: fn(&SubStep) -> bool| {
-        PyArray1::from_slice(py, &results.iter().map(f).collect::<Vec<_>>())
-    };
-    let floats = |f: fn(&SubStep) -> f64| {
-        PyArray1::from_slice(py, &results.iter().map(f).collect::<Vec<_>>())
-    };
-    let obs: Vec<f32> = results
-        .iter()
-        .flat_map(|r| r.observation.iter().map(|&x| x as f32))
-        .collect();
-    let obs = ArrayView2::from_shape((results.len(), obs_dim), &obs[..])
-        .map_err(|e| PyRuntimeError::new_err(format!("observations: {e}")))?;
     let info = PyDict::new(py);
-    let durations: Vec<i64> = results.iter().map(|r| r.duration as i64).collect();
     info.set_item(
         intern!(py, "duration"),
-        PyArray1::from_slice(py, &durations),
+        column(py, results, |r| r.duration as i64),
     )?;
-    info.set_item(intern!(py, "planned"), column(|r| r.planned))?;
-    info.set_item(intern!(py, "planner_failed"), column(|r| r.planner_failed))?;
-    info.set_item(intern!(py, "success"), column(|r| r.success))?;
+    info.set_item(intern!(py, "planned"), column(py, results, |r| r.planned))?;
+    info.set_item(
+        intern!(py, "planner_failed"),
+        column(py, results, |r| r.planner_failed),
+    )?;
+    info.set_item(intern!(py, "success"), column(py, results, |r| r.success))?;
     info.set_item(
         intern!(py, "discounted_reward"),
-        floats(|r| r.discounted_reward),
+        column(py, results, |r| r.discounted_reward),
     )?;
-    info.set_item(intern!(py, "autoreset"), column(|r| r.autoreset))?;
+    info.set_item(
+        intern!(py, "autoreset"),
+        column(py, results, |r| r.autoreset),
+    )?;
     if let Some(ids) = env_ids {
         info.set_item(intern!(py, "env_id"), PyArray1::from_slice(py, ids))?;
     }
+    let observations = results.iter().map(|r| r.observation.as_slice());
     Ok((
-        PyArray2::from_array(py, &obs),
-        floats(|r| r.reward),
-        column(|r| r.terminated),
-        column(|r| r.truncated),
+        observation_rows(py, observations, obs_dim)?,
+        column(py, results, |r| r.reward),
+        column(py, results, |r| r.terminated),
+        column(py, results, |r| r.truncated),
         info,
     ))
 }
@@ -323,15 +341,8 @@ impl VectorEnv {
         seed: Option<u64>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         self.check_nothing_in_flight("reset")?;
-        let obs: Vec<f32> = self
-            .reset_all(seed)?
-            .iter()
-            .flatten()
-            .map(|&x| x as f32)
-            .collect();
-        let obs = ArrayView2::from_shape((self.envs.len(), self.obs_dim), &obs[..])
-            .map_err(|e| PyRuntimeError::new_err(format!("observations: {e}")))?;
-        Ok(PyArray2::from_array(py, &obs))
+        let first = self.reset_all(seed)?;
+        observation_rows(py, first.iter().map(Vec::as_slice), self.obs_dim)
     }
 
     /// Steps every environment with its row of `actions`
