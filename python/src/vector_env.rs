@@ -205,14 +205,15 @@ impl VectorEnv {
             let result = advance(&mut sub, &actions.row(i).to_vec());
             *slots[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(result);
         };
+        // Each environment has a home thread, so that it stays in that
+        // core's caches from step to step; with more environments than
+        // threads each thread takes its own longest first, then helps the
+        // others.
         if n <= self.threads.len() + 1 {
-            // A thread for every environment: each stays on its thread,
-            // and its caches, from step to step; no order can shorten the
-            // step.
             self.threads.for_each_index_pinned(n, run);
         } else {
-            let order = self.longest_first(actions);
-            self.threads.for_each_index(n, |k| run(order[k]));
+            self.threads
+                .for_each_index_homed(&self.longest_first(actions), run);
         }
         slots
             .into_iter()

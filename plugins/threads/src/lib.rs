@@ -19,7 +19,12 @@
 //!   and helper 0's), as `rayon::join` does;
 //! - [`HelperThreads::for_each_index`] calls a closure for every index
 //!   `0..n`, the caller and every helper taking the next index in turn until
-//!   none is left, so uneven items balance themselves.
+//!   none is left, so uneven items balance themselves;
+//! - [`HelperThreads::for_each_index_pinned`] and
+//!   [`HelperThreads::for_each_index_homed`] keep each index on the same
+//!   thread from call to call (strictly, or until that thread falls behind
+//!   and another takes its remaining indices), for work whose data should
+//!   stay in one core's caches.
 //!
 //! ```
 //! use std::sync::atomic::{AtomicU64, Ordering};
@@ -378,6 +383,73 @@ impl HelperThreads {
         f(0);
         finish_all(pending);
     }
+
+    /// Calls `f(i)` once for every index in `order` (a permutation of
+    /// `0..order.len()`), each index `i` at home on thread `i % threads`
+    /// (thread 0 the caller, thread `k` helper `k - 1`): every thread takes
+    /// its own indices in the order `order` lists them, then takes what is
+    /// left of the others' in the same order. Work touching the same data
+    /// at every call then stays on the same core while the threads are
+    /// evenly loaded, and a thread that finishes early still relieves one
+    /// that has more to do. With no more indices than threads it is
+    /// [`for_each_index_pinned`](Self::for_each_index_pinned) (nothing to
+    /// take from another thread before it starts its own).
+    ///
+    /// ```
+    /// use std::sync::atomic::{AtomicUsize, Ordering};
+    /// use waymaker_threads::HelperThreads;
+    ///
+    /// let threads = HelperThreads::new(1, "example", || {}).unwrap();
+    /// let calls: Vec<AtomicUsize> = (0..5).map(|_| AtomicUsize::new(0)).collect();
+    /// threads.for_each_index_homed(&[4, 2, 0, 1, 3], |i| {
+    ///     calls[i].fetch_add(1, Ordering::Relaxed);
+    /// });
+    /// assert!(calls.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+    /// ```
+    ///
+    /// # Panics
+    /// If `order` is not a permutation of `0..order.len()`, or if a call
+    /// panics (after every thread has finished).
+    pub fn for_each_index_homed<F>(&self, order: &[usize], f: F)
+    where
+        F: Fn(usize) + Sync,
+    {
+        let n = order.len();
+        let mut seen = vec![false; n];
+        for &i in order {
+            assert!(
+                i < n && !std::mem::replace(&mut seen[i], true),
+                "order must be a permutation of 0..{n}"
+            );
+        }
+        let threads = self.helpers.len() + 1;
+        if n <= threads {
+            return self.for_each_index_pinned(n, f);
+        }
+        let homes: Vec<Vec<usize>> = (0..threads)
+            .map(|t| order.iter().copied().filter(|i| i % threads == t).collect())
+            .collect();
+        let taken: Vec<AtomicUsize> = homes.iter().map(|_| AtomicUsize::new(0)).collect();
+        let (homes, taken, f) = (&homes, &taken, &f);
+        let work = move |t: usize| {
+            for home in (t..threads).chain(0..t) {
+                loop {
+                    let k = taken[home].fetch_add(1, Ordering::Relaxed);
+                    let Some(&i) = homes[home].get(k) else { break };
+                    f(i);
+                }
+            }
+        };
+        let pending: Vec<Pending<'_>> = self
+            .helpers
+            .iter()
+            .enumerate()
+            .map(|(k, h)| h.slot.submit(Box::new(move || work(k + 1))))
+            .collect();
+        // A panic here leaves `pending`'s drop to wait for the helpers.
+        work(0);
+        finish_all(pending);
+    }
 }
 
 #[cfg(test)]
@@ -492,6 +564,61 @@ mod tests {
             seen[i].fetch_add(1, Ordering::Relaxed);
         });
         assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+    }
+
+    #[test]
+    fn for_each_index_homed_keeps_indices_home_and_lets_an_idle_thread_help() {
+        let threads = HelperThreads::new(1, "test-homed", || {}).unwrap();
+        let caller = thread::current().id();
+        let order = [5, 3, 1, 4, 2, 0];
+        // Evenly loaded threads: each takes its own indices, in `order`.
+        // Sleeps, not spins, so that a busy CI core cannot starve a thread
+        // of its share; a few calls may still see a late helper.
+        let mut at_home = 0;
+        for _ in 0..20 {
+            let ran: Vec<Mutex<Option<(thread::ThreadId, Instant)>>> =
+                (0..6).map(|_| Mutex::new(None)).collect();
+            threads.for_each_index_homed(&order, |i| {
+                *ran[i].lock().unwrap() = Some((thread::current().id(), Instant::now()));
+                thread::sleep(Duration::from_millis(3));
+            });
+            let ran: Vec<(thread::ThreadId, Instant)> = ran
+                .into_iter()
+                .map(|m| m.into_inner().unwrap().expect("every index ran"))
+                .collect();
+            let home = |i: usize| (ran[i].0 == caller) == (i % 2 == 0);
+            if (0..6).all(home) {
+                at_home += 1;
+                // Each thread took its own indices in the order given.
+                assert!(ran[4].1 < ran[2].1 && ran[2].1 < ran[0].1);
+                assert!(ran[5].1 < ran[3].1 && ran[3].1 < ran[1].1);
+            }
+        }
+        assert!(at_home >= 15, "{at_home} of 20 calls kept every index home");
+
+        // One long index: the other thread takes the rest of its home's.
+        let ran: Vec<Mutex<Option<thread::ThreadId>>> = (0..6).map(|_| Mutex::new(None)).collect();
+        threads.for_each_index_homed(&[0, 1, 2, 3, 4, 5], |i| {
+            *ran[i].lock().unwrap() = Some(thread::current().id());
+            if i == 0 {
+                thread::sleep(Duration::from_millis(200));
+            }
+        });
+        let ran: Vec<thread::ThreadId> = ran
+            .into_iter()
+            .map(|m| m.into_inner().unwrap().unwrap())
+            .collect();
+        assert!(
+            ran[2] != ran[0] && ran[4] != ran[0],
+            "indices 2 and 4 waited behind index 0's thread"
+        );
+    }
+
+    #[test]
+    #[should_panic(expected = "permutation")]
+    fn for_each_index_homed_refuses_an_order_that_is_not_a_permutation() {
+        let threads = HelperThreads::new(1, "test-homed-bad", || {}).unwrap();
+        threads.for_each_index_homed(&[0, 1, 1, 3], |_| {});
     }
 
     #[test]
