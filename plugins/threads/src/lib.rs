@@ -72,13 +72,23 @@ struct Slot {
     wake: Condvar,
     /// Guards the condition variable's sleeps (the state itself is atomic).
     sleep: Mutex<()>,
+    /// How many sides are asleep on `wake` (or about to be): a change of
+    /// state wakes them only then, since a notification is a system call,
+    /// about a microsecond on a virtual machine, on every hand-over.
+    sleepers: AtomicUsize,
 }
 
 impl Slot {
     fn set(&self, state: u8) {
-        self.state.store(state, Ordering::Release);
-        let _guard = self.sleep.lock().unwrap_or_else(|e| e.into_inner());
-        self.wake.notify_all();
+        // Sequentially consistent with the sleeper's count and re-check in
+        // `wait`: either this load sees the sleeper counted, and the lock
+        // waits until it is waiting to be notified, or its re-check sees
+        // the new state and it does not sleep.
+        self.state.store(state, Ordering::SeqCst);
+        if self.sleepers.load(Ordering::SeqCst) > 0 {
+            let _guard = self.sleep.lock().unwrap_or_else(|e| e.into_inner());
+            self.wake.notify_all();
+        }
     }
 
     /// Waits until `done(state)`, spinning for `self.spin` first; with
@@ -96,19 +106,23 @@ impl Slot {
                 continue;
             }
             let guard = self.sleep.lock().unwrap_or_else(|e| e.into_inner());
-            let s = self.state.load(Ordering::Acquire);
+            self.sleepers.fetch_add(1, Ordering::SeqCst);
+            let s = self.state.load(Ordering::SeqCst);
             if done(s) {
+                self.sleepers.fetch_sub(1, Ordering::SeqCst);
                 return s;
             }
             if count_sleep && !asleep {
                 asleep = true;
                 self.helper_sleeps.fetch_add(1, Ordering::Relaxed);
             }
-            drop(
-                self.wake
-                    .wait_timeout(guard, Duration::from_millis(1))
-                    .unwrap_or_else(|e| e.into_inner()),
-            );
+            let guard = self
+                .wake
+                .wait_timeout(guard, Duration::from_millis(1))
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+            self.sleepers.fetch_sub(1, Ordering::SeqCst);
+            drop(guard);
         }
     }
 
@@ -178,6 +192,7 @@ impl Helper {
             job: Mutex::new(None),
             wake: Condvar::new(),
             sleep: Mutex::new(()),
+            sleepers: AtomicUsize::new(0),
         });
         let helper_slot = Arc::clone(&slot);
         let thread = thread::Builder::new().name(name).spawn(move || {
