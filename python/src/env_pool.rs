@@ -11,9 +11,23 @@
 //! Each environment's trajectory depends only on its own actions, so only
 //! the order of the results depends on timing.
 //!
-//! The caller of [`EnvPool::recv`] steps queued environments itself while
-//! it waits, and idle workers spin for a while before they sleep, so a
-//! hand-over costs microseconds rather than a thread wake-up.
+//! Who steps depends on how long a step can last:
+//! - **Environments that may plan** (a planned motion lasts up to dozens
+//!   of env steps): as many workers as the vector env's threads, and the
+//!   caller of [`EnvPool::recv`] only waits, spinning briefly so as not to
+//!   take a core from them. A caller that stepped a planned motion itself
+//!   could not hand back the results that finish meanwhile, and with as
+//!   many environments as threads every worker would wait for it.
+//! - **Environments that only take direct steps** (one env step, tens of
+//!   microseconds): one worker fewer, and the caller steps queued
+//!   environments itself while it waits. A step is then too short to hold
+//!   back other results for long, and a third busy thread on the cores
+//!   would cost more: each time the system parks a worker to run the
+//!   caller's Python, that worker's environments wait a scheduler slice.
+//!
+//! Idle workers (and a stepping caller) spin for a while before they
+//! sleep, so a hand-over of back-to-back jobs costs microseconds rather
+//! than a thread wake-up.
 
 use std::collections::VecDeque;
 use std::panic::{self, AssertUnwindSafe};
@@ -27,11 +41,15 @@ use pyo3::PyResult;
 
 use crate::vector_env::{advance, SubEnv, SubStep};
 
-/// How long an idle worker, or a caller waiting in [`EnvPool::recv`],
-/// spins before it sleeps: longer than the Python work between two calls
-/// of a tight loop, short enough not to hold a core through an agent's
-/// update.
-const SPIN: Duration = Duration::from_micros(200);
+/// How long an idle worker spins before it sleeps: longer than the Python
+/// work between two calls of a tight loop, short enough not to hold a core
+/// through an agent's update.
+const WORKER_SPIN: Duration = Duration::from_micros(200);
+
+/// How long a caller that does not step waits in [`EnvPool::recv`],
+/// spinning, before it sleeps: short, since it spins on a core the
+/// workers could use.
+const CALLER_SPIN: Duration = Duration::from_micros(10);
 
 /// The longest sleep before a sleeper looks again (a bound on a missed
 /// wake-up, which the counters below make unlikely).
@@ -104,21 +122,18 @@ impl Shared {
         }
     }
 
-    /// One round of waiting: steps a queued job if there is one;
-    /// otherwise spins until [`SPIN`] has passed since `since`, then sleeps
-    /// on `wake` (counted in `sleepers`) for at most [`NAP`], if
-    /// `still_waiting` says so once the lock is held.
-    fn work_or_wait(
+    /// One round of waiting: spins until `spin` has passed since `since`,
+    /// then sleeps on `wake` (counted in `sleepers`) for at most [`NAP`],
+    /// if `still_waiting` says so once the lock is held.
+    fn wait(
         &self,
-        since: &mut Instant,
+        since: Instant,
+        spin: Duration,
         sleepers: &AtomicUsize,
         wake: &Condvar,
         still_waiting: impl Fn(&Queue) -> bool,
     ) {
-        if let Some(job) = self.take_job() {
-            self.run(job);
-            *since = Instant::now();
-        } else if since.elapsed() < SPIN {
+        if since.elapsed() < spin {
             std::hint::spin_loop();
         } else {
             let queue = self.lock();
@@ -137,7 +152,13 @@ impl Shared {
     fn work(&self) {
         let mut since = Instant::now();
         while !self.shutdown.load(Ordering::SeqCst) {
-            self.work_or_wait(&mut since, &self.sleeping_workers, &self.work, |queue| {
+            if let Some(job) = self.take_job() {
+                self.run(job);
+                since = Instant::now();
+                continue;
+            }
+            let sleepers = &self.sleeping_workers;
+            self.wait(since, WORKER_SPIN, sleepers, &self.work, |queue| {
                 queue.jobs.is_empty() && !self.shutdown.load(Ordering::SeqCst)
             });
         }
@@ -149,12 +170,21 @@ impl Shared {
 pub(crate) struct EnvPool {
     shared: Arc<Shared>,
     workers: Vec<JoinHandle<()>>,
+    /// The caller of `recv` steps queued environments while it waits.
+    caller_steps: bool,
 }
 
 impl EnvPool {
-    /// A pool over `envs` with `workers` threads beside the caller of
-    /// [`recv`](Self::recv).
-    pub(crate) fn new(envs: Arc<[Mutex<SubEnv>]>, workers: usize) -> std::io::Result<Self> {
+    /// A pool over `envs` on `threads` threads (at least one): all of
+    /// them workers when `may_plan` (their environments may take planned
+    /// motions), else the caller of `recv` and `threads - 1` workers (see
+    /// the [module](self) documentation).
+    pub(crate) fn new(
+        envs: Arc<[Mutex<SubEnv>]>,
+        threads: usize,
+        may_plan: bool,
+    ) -> std::io::Result<Self> {
+        let workers = if may_plan { threads } else { threads - 1 };
         let n = envs.len();
         let shared = Arc::new(Shared {
             envs,
@@ -174,6 +204,7 @@ impl EnvPool {
         let mut pool = Self {
             shared,
             workers: Vec::with_capacity(workers),
+            caller_steps: !may_plan,
         };
         for k in 0..workers {
             let shared = Arc::clone(&pool.shared);
@@ -237,8 +268,9 @@ impl EnvPool {
     }
 
     /// The first `batch_size` results to finish, stepping queued
-    /// environments on this thread while it waits. Refused when fewer than
-    /// `batch_size` environments are in flight (it would wait forever).
+    /// environments meanwhile where the caller steps. Refused when fewer
+    /// than `batch_size` environments are in flight (it would wait
+    /// forever).
     pub(crate) fn recv(&self, batch_size: usize) -> Result<Vec<Finished>, String> {
         let shared = &self.shared;
         let in_flight = self.in_flight();
@@ -248,6 +280,11 @@ impl EnvPool {
                  sent and not yet received; expected 1..={in_flight}"
             ));
         }
+        let spin = if self.caller_steps {
+            WORKER_SPIN
+        } else {
+            CALLER_SPIN
+        };
         let mut waiting_since = Instant::now();
         loop {
             if shared.finished.load(Ordering::SeqCst) >= batch_size {
@@ -259,11 +296,22 @@ impl EnvPool {
                 shared.finished.fetch_sub(batch_size, Ordering::SeqCst);
                 return Ok(batch);
             }
-            shared.work_or_wait(
-                &mut waiting_since,
+            if self.caller_steps {
+                if let Some(job) = shared.take_job() {
+                    shared.run(job);
+                    waiting_since = Instant::now();
+                    continue;
+                }
+            }
+            let caller_steps = self.caller_steps;
+            shared.wait(
+                waiting_since,
+                spin,
                 &shared.sleeping_callers,
                 &shared.done,
-                |queue| queue.results.len() < batch_size && queue.jobs.is_empty(),
+                |queue| {
+                    queue.results.len() < batch_size && (!caller_steps || queue.jobs.is_empty())
+                },
             );
         }
     }

@@ -153,6 +153,9 @@ fn to_python<'py>(
 /// `async_reset`, `send` and `recv` step each as its action arrives and
 /// hand back the first results to finish (EnvPool's asynchronous API), so
 /// that a short direct step does not wait for a long planned motion.
+/// They use `num_threads` threads too: all of them workers when the action
+/// space may plan, else the caller of `recv` and `num_threads - 1` workers
+/// (see `env_pool`).
 #[pyclass(module = "waymaker._waymaker")]
 pub(crate) struct VectorEnv {
     envs: Arc<[Mutex<SubEnv>]>,
@@ -372,9 +375,11 @@ impl VectorEnv {
         self.check_nothing_in_flight("async_reset")?;
         let first = self.reset_all(seed)?;
         if self.pool.is_none() {
-            let pool = EnvPool::new(Arc::clone(&self.envs), self.num_threads - 1).map_err(|e| {
-                PyRuntimeError::new_err(format!("cannot start the env threads: {e}"))
-            })?;
+            let may_plan = shared(&self.envs[0], |s| s.seeded.env.action_space().may_plan());
+            let pool =
+                EnvPool::new(Arc::clone(&self.envs), self.num_threads, may_plan).map_err(|e| {
+                    PyRuntimeError::new_err(format!("cannot start the env threads: {e}"))
+                })?;
             self.pool = Some(pool);
         }
         let finished: Vec<Finished> = first

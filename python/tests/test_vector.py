@@ -100,13 +100,24 @@ def single_env_rows(config: str, seed: int, actions: np.ndarray) -> list[tuple]:
 
 
 @pytest.mark.parametrize(
-    "num_envs,num_threads,batch_size", [(1, None, 1), (3, 2, 1), (4, 2, 2), (3, 1, 3)]
+    "preset,num_envs,num_threads,batch_size",
+    [
+        # With a planner every thread is a worker and recv only waits ...
+        ("pusher-4obs-mp-sac", 1, None, 1),
+        ("pusher-4obs-mp-sac", 3, 2, 1),
+        ("pusher-4obs-mp-sac", 4, 2, 2),
+        ("pusher-4obs-mp-sac", 3, 1, 3),
+        # ... with direct steps only recv steps queued copies too.
+        ("pusher-4obs-sac", 3, 2, 1),
+        ("pusher-4obs-sac", 4, 2, 2),
+        ("pusher-4obs-sac", 3, 1, 3),
+    ],
 )
 def test_the_asynchronous_api_replays_each_single_env(
-    num_envs: int, num_threads: int | None, batch_size: int
+    preset: str, num_envs: int, num_threads: int | None, batch_size: int
 ) -> None:
     # Copies come back in the order they finish, each on its own trajectory.
-    config = short_config("pusher-4obs-mp-sac", 25)
+    config = short_config(preset, 25)
     per_env = 30
     rng = np.random.default_rng(2)
     actions = rng.uniform(-1, 1, size=(num_envs, per_env, 4))

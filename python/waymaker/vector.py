@@ -43,7 +43,11 @@ class WaymakerVectorEnv(VectorEnv):
     Each copy's trajectory depends only on its own actions (copy ``i``
     still replays ``WaymakerEnv(config)`` seeded ``s + i``); only the order
     in which the copies come back depends on timing. ``step`` and
-    ``reset`` are refused while copies sent are not yet received.
+    ``reset`` are refused while copies sent are not yet received. With a
+    planner in the action space ``send`` hands the copies to
+    ``num_threads`` worker threads and ``recv`` only waits; with direct
+    steps only, ``recv`` steps queued copies itself beside
+    ``num_threads - 1`` workers.
     """
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
