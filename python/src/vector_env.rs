@@ -478,9 +478,12 @@ impl VectorEnv {
 
     /// Steps environment `i` through `actions[:, i]` (`[rows, num_envs,
     /// action_dim]`), every environment on its own thread with no Python
-    /// and no step-by-step barrier between them, resetting where an episode
-    /// ends; returns `(env_steps, seconds)`. The Rust reference at full
-    /// parallelism for the throughput benchmark.
+    /// and no step-by-step barrier between them, each row as `step` takes
+    /// it (an ended episode is reset by the next row, which that reset
+    /// consumes), so that every environment follows the trajectory `step`
+    /// and the asynchronous API give it; returns `(env_steps, seconds)`.
+    /// The Rust reference at full parallelism for the throughput
+    /// benchmark.
     fn run_actions(
         &mut self,
         py: Python<'_>,
@@ -496,11 +499,11 @@ impl VectorEnv {
             let started = std::time::Instant::now();
             threads.for_each_index(n, |i| {
                 let mut sub = envs[i].lock().unwrap_or_else(|p| p.into_inner());
-                sub.needs_reset = false;
-                let rows = actions
-                    .axis_iter(Axis(0))
-                    .map(|r| r.index_axis_move(Axis(0), i));
-                *steps[i].lock().unwrap_or_else(|p| p.into_inner()) = sub.seeded.run_actions(rows);
+                let taken = actions.axis_iter(Axis(0)).try_fold(0u64, |total, row| {
+                    let action = row.index_axis_move(Axis(0), i).to_vec();
+                    Ok::<_, PyErr>(total + advance(&mut sub, &action)?.duration as u64)
+                });
+                *steps[i].lock().unwrap_or_else(|p| p.into_inner()) = taken;
             });
             started.elapsed().as_secs_f64()
         });

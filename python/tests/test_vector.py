@@ -60,24 +60,6 @@ def test_the_vector_env_checks_the_action_shape() -> None:
         waymaker.vector("pusher-4obs-mp-sac", 2, 0)
 
 
-def test_the_rust_reference_loop_takes_the_steps_of_single_envs() -> None:
-    # The benchmark's reference: copy i runs column i of the actions.
-    config = short_config("pusher-4obs-mp-sac", 25)
-    actions = np.random.default_rng(3).uniform(-1, 1, size=(30, 3, 4))
-    vec = waymaker.vector(config, 3, 2)
-    vec.reset(seed=5)
-    steps, seconds = vec.unwrapped._env.run_actions(actions)
-    expected = 0
-    for i in range(3):
-        env = waymaker.make(config)
-        env.reset(seed=5 + i)
-        single_steps, _ = env.unwrapped._env.run_actions(np.ascontiguousarray(actions[:, i]))
-        expected += single_steps
-    assert steps == expected and seconds > 0
-    with pytest.raises(ValueError, match="shape"):
-        vec.unwrapped._env.run_actions(np.zeros((5, 2, 4)))
-
-
 def single_env_rows(config: str, seed: int, actions: np.ndarray) -> list[tuple]:
     """What ``WaymakerEnv(config)`` reset with ``seed`` returns for
     ``actions`` under next-step autoreset: its first observation, then a row
@@ -177,14 +159,18 @@ def test_the_asynchronous_api_refuses_what_it_cannot_do() -> None:
     vec.reset(seed=0)  # nothing in flight: the lock-step API again
 
 
-def test_the_lockstep_reference_takes_the_steps_of_the_vector_env() -> None:
+@pytest.mark.parametrize("reference", ["run_actions", "run_actions_lockstep"])
+def test_the_rust_references_take_the_steps_of_the_vector_env(reference: str) -> None:
+    # The benchmark's references: copy i runs column i of the actions, an
+    # ended episode reset by the next row, as step does.
     config = short_config("pusher-4obs-mp-sac", 25)
     actions = np.random.default_rng(4).uniform(-1, 1, size=(30, 3, 4))
     vec = waymaker.vector(config, 3, 2)
     vec.reset(seed=5)
     expected = sum(int(vec.step(row)[4]["duration"].sum()) for row in actions)
     vec.reset(seed=5)
-    steps, seconds = vec.unwrapped._env.run_actions_lockstep(actions)
+    run = getattr(vec.unwrapped._env, reference)
+    steps, seconds = run(actions)
     assert steps == expected and seconds > 0
     with pytest.raises(ValueError, match="shape"):
-        vec.unwrapped._env.run_actions_lockstep(np.zeros((5, 2, 4)))
+        run(np.zeros((5, 2, 4)))
