@@ -13,6 +13,9 @@ measured at N = 2 and 8 against the latter.
 ``per_core_vs_rust`` divides the fastest of the repeats by the cores used
 and the single-thread Rust loop, which a busy second core slows down by
 itself (shared caches, clock, a virtual machine's neighbours);
+``per_core_vs_rust_paired`` is the median over the repeats of the same
+ratio with the Rust loop run in the same round, so that a slow spell of
+the machine meets both sides of a ratio;
 ``vs_rust_parallel`` is the median over the repeats of the vector env's
 speed over Rust's at the same parallelism, run alternately. When the
 ``mujoco`` package is installed, Gymnasium's MuJoCo ``Pusher-v5`` (a 7-joint
@@ -179,17 +182,23 @@ def measure(config: str, n_actions: int, seed: int, repeats: int) -> dict:
                 rate(vector_loop(config, actions, seed, n)),
                 rate(rust_parallel_loop(config, actions, seed, n)),
                 rate(rust_lockstep_loop(config, actions, seed, n)),
+                rate(rust_loop(config, actions, seed)),
             )
             for _ in range(repeats)
         ]
         vector, parallel, lockstep = (max(r[j] for r in runs) for j in range(3))
+        per_core = threads_used(n)
         result[f"vector_env_{n}"] = {
             "env_steps_per_s": vector,
-            "per_core_vs_rust": vector / threads_used(n) / rust_rate,
+            "per_core_vs_rust": vector / per_core / rust_rate,
+            "per_core_vs_rust_paired": statistics.median(r[0] / per_core / r[3] for r in runs),
             "rust_parallel_env_steps_per_s": parallel,
             "vs_rust_parallel": statistics.median(r[0] / r[1] for r in runs),
             "rust_lockstep_env_steps_per_s": lockstep,
-            "rust_lockstep_per_core_vs_rust": lockstep / threads_used(n) / rust_rate,
+            "rust_lockstep_per_core_vs_rust": lockstep / per_core / rust_rate,
+            "rust_lockstep_per_core_vs_rust_paired": statistics.median(
+                r[2] / per_core / r[3] for r in runs
+            ),
         }
     for n in (2, 8):
         batch = n // 2
@@ -197,14 +206,17 @@ def measure(config: str, n_actions: int, seed: int, repeats: int) -> dict:
             (
                 rate(async_loop(config, actions, seed, n, batch)),
                 rate(rust_parallel_loop(config, actions, seed, n)),
+                rate(rust_loop(config, actions, seed)),
             )
             for _ in range(repeats)
         ]
         vector = max(r[0] for r in runs)
+        per_core = threads_used(n)
         result[f"async_vector_env_{n}"] = {
             "batch_size": batch,
             "env_steps_per_s": vector,
-            "per_core_vs_rust": vector / threads_used(n) / rust_rate,
+            "per_core_vs_rust": vector / per_core / rust_rate,
+            "per_core_vs_rust_paired": statistics.median(r[0] / per_core / r[2] for r in runs),
             "vs_rust_parallel": statistics.median(r[0] / r[1] for r in runs),
         }
     return result
