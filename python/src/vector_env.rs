@@ -171,10 +171,12 @@ pub(crate) struct VectorEnv {
 impl VectorEnv {
     /// The order in which the threads take the environments of one step:
     /// planner actions first, the longest displacement first, then direct
-    /// steps and resets. The threads take the next environment as they
-    /// finish one, and every environment writes its own slot, so the order
-    /// changes no result; longest first leaves the shortest work for the
-    /// end of the step, when threads would otherwise wait for the slowest.
+    /// steps and resets. Each thread takes its own environments in this
+    /// order, then what is left of the others'
+    /// (`HelperThreads::for_each_index_homed`), and every environment
+    /// writes its own slot, so the order changes no result; longest first
+    /// leaves the shortest work for the end of the step, when threads would
+    /// otherwise wait for the slowest.
     fn longest_first(&self, actions: ArrayView2<'_, f64>) -> Vec<usize> {
         let cost: Vec<f64> = actions
             .rows()
