@@ -148,12 +148,22 @@ impl Shared {
         }
     }
 
+    /// Steps the next queued job, if any; true if there was one.
+    fn run_next(&self) -> bool {
+        match self.take_job() {
+            Some(job) => {
+                self.run(job);
+                true
+            }
+            None => false,
+        }
+    }
+
     /// A worker's life: take jobs until shutdown.
     fn work(&self) {
         let mut since = Instant::now();
         while !self.shutdown.load(Ordering::SeqCst) {
-            if let Some(job) = self.take_job() {
-                self.run(job);
+            if self.run_next() {
                 since = Instant::now();
                 continue;
             }
@@ -296,12 +306,9 @@ impl EnvPool {
                 shared.finished.fetch_sub(batch_size, Ordering::SeqCst);
                 return Ok(batch);
             }
-            if self.caller_steps {
-                if let Some(job) = shared.take_job() {
-                    shared.run(job);
-                    waiting_since = Instant::now();
-                    continue;
-                }
+            if self.caller_steps && shared.run_next() {
+                waiting_since = Instant::now();
+                continue;
             }
             let caller_steps = self.caller_steps;
             shared.wait(
