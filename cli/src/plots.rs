@@ -101,7 +101,14 @@ impl Figure for BandGrid {
     fn size(&self) -> (u32, u32) {
         let cols = self.rows.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
         let rows = self.rows.len().max(1) as u32;
-        (640 * cols, 440 * rows)
+        let legend = self
+            .rows
+            .iter()
+            .flatten()
+            .map(|p| legend_height(&p.bands))
+            .max()
+            .unwrap_or(0);
+        (640 * cols, (440 + legend) * rows)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
     where
@@ -253,8 +260,29 @@ fn caption_size<DB: DrawingBackend>(
     fits.clamp(12, preferred)
 }
 
-/// Draws `bands` (line with a shaded interval) on `area`; `y_range` `None`
-/// fits the data.
+/// Margin (px) round a chart of [`draw_bands`].
+const CHART_MARGIN: u32 = 16;
+
+/// Width (px) of a chart's y-label area in [`draw_bands`].
+const Y_LABEL_AREA: u32 = 60;
+
+/// Height (px) of one legend entry under a chart.
+const LEGEND_ROW: u32 = 24;
+
+/// Height (px) of the legend strip that [`draw_bands`] puts under its chart:
+/// a row per labelled band, none when no band has a label.
+fn legend_height(bands: &[Band]) -> u32 {
+    let labelled = bands.iter().filter(|b| !b.label.is_empty()).count() as u32;
+    if labelled == 0 {
+        0
+    } else {
+        labelled * LEGEND_ROW + 8
+    }
+}
+
+/// Draws `bands` (line with a shaded interval) on `area`, with their legend
+/// in a strip under the chart, where it cannot hide a curve; `y_range`
+/// `None` fits the data.
 fn draw_bands<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
@@ -287,11 +315,14 @@ where
             (0.0, 1.0)
         }
     });
-    let mut chart = ChartBuilder::on(area)
+    let height = area.dim_in_pixel().1;
+    let (plot_area, legend_area) =
+        area.split_vertically(height.saturating_sub(legend_height(bands)));
+    let mut chart = ChartBuilder::on(&plot_area)
         .caption(title, ("sans-serif", caption_size(area, title, 24)))
-        .margin(16)
+        .margin(CHART_MARGIN)
         .x_label_area_size(48)
-        .y_label_area_size(60)
+        .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(0.0..x_max, y_lo..y_hi)
         .map_err(plot_err)?;
     chart
@@ -316,9 +347,7 @@ where
                 band.points.iter().map(|p| (p.0, p.1)),
                 c.stroke_width(3),
             ))
-            .map_err(plot_err)?
-            .label(band.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            .map_err(plot_err)?;
         chart
             .draw_series(
                 band.points
@@ -327,14 +356,32 @@ where
             )
             .map_err(plot_err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 18))
-        .draw()
+    draw_legend(&legend_area, bands)
+}
+
+/// One row per labelled band on `area`: a line of the band's colour and its
+/// label, indented to the chart's y axis.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, bands: &[Band]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let x = (CHART_MARGIN + Y_LABEL_AREA) as i32;
+    let labelled = bands.iter().filter(|b| !b.label.is_empty());
+    for (row, band) in labelled.enumerate() {
+        let c = colour(band.colour);
+        let y = row as i32 * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2;
+        area.draw(&PathElement::new(
+            vec![(x, y), (x + 28, y)],
+            c.stroke_width(3),
+        ))
         .map_err(plot_err)?;
+        area.draw(&Text::new(
+            band.label.as_str(),
+            (x + 36, y - 9),
+            ("sans-serif", 18).into_font().color(&BLACK),
+        ))
+        .map_err(plot_err)?;
+    }
     Ok(())
 }
 
@@ -428,5 +475,45 @@ mod tests {
         assert!(size < 24, "{size}");
         assert!(0.55 * size as f64 * long.chars().count() as f64 <= 640.0 - 24.0);
         assert_eq!(caption_size(&root, &"x".repeat(500), 24), 12);
+    }
+
+    #[test]
+    fn the_legend_is_a_strip_under_the_chart_with_a_row_per_labelled_band() {
+        let band = |label: &str, colour| Band {
+            label: label.to_owned(),
+            points: vec![(0.0, 0.9, 0.9, 0.9), (1e5, 0.95, 0.95, 0.95)],
+            colour,
+        };
+        let grid = BandGrid {
+            rows: vec![vec![Panel {
+                title: "success".to_owned(),
+                x_desc: "environment steps",
+                y_desc: "success rate",
+                y_range: Some((0.0, 1.02)),
+                bands: vec![band("first", 0), band("second", 1), band("", 2)],
+            }]],
+        };
+        let (w, h) = grid.size();
+        assert_eq!(h, 440 + 2 * LEGEND_ROW + 8, "two labelled bands, two rows");
+        let mut buffer = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+            grid.draw(&root).unwrap();
+            root.present().unwrap();
+        }
+        let has = |c: RGBColor, rows: std::ops::Range<u32>| {
+            rows.into_iter().any(|y| {
+                (0..w).any(|x| {
+                    let i = ((y * w + x) * 3) as usize;
+                    (buffer[i], buffer[i + 1], buffer[i + 2]) == (c.0, c.1, c.2)
+                })
+            })
+        };
+        let strip = 440;
+        assert!(has(colour(0), strip..strip + LEGEND_ROW));
+        assert!(!has(colour(0), strip + LEGEND_ROW..h));
+        assert!(has(colour(1), strip + LEGEND_ROW..strip + 2 * LEGEND_ROW));
+        assert!(!has(colour(2), strip..h), "an unlabelled band has no entry");
+        assert!(has(colour(2), 0..strip), "but its curve is drawn");
     }
 }
