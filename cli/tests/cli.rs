@@ -739,6 +739,8 @@ fn inspect_summarizes_a_run_without_changing_it() {
         "| updates / env step | env steps / s |",
         "## Where training episodes end",
         "| goal_distance |",
+        "## How training episodes end",
+        "| succeeded | failed | failed, goal_distance unchanged |",
     ] {
         assert!(text.contains(key), "missing {key:?} in\n{text}");
     }
@@ -760,6 +762,11 @@ fn inspect_summarizes_a_run_without_changing_it() {
     .map(|k| p[k].as_u64().unwrap())
     .sum();
     assert_eq!(sum, p["planner_actions"].as_u64().unwrap(), "{p}");
+    // An episode that left a task metric unchanged is among the failures.
+    let t = &v["totals"];
+    let failed = t["episodes"].as_u64().unwrap() - t["successes"].as_u64().unwrap();
+    let unchanged = t["failed_unchanged"]["goal_distance"].as_u64().unwrap();
+    assert!(unchanged <= failed, "{t}");
     // A published run (CSV files only, as scripts/publish-run.sh keeps
     // them) gives the same summary.
     let published = dir.path().join("published");

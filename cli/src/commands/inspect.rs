@@ -1,6 +1,7 @@
 //! `waymaker inspect RUN_DIR`: what a run did, read from its logs without
 //! changing anything in it.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
@@ -15,8 +16,10 @@ use waymaker_experiment::seed_results::{human_steps, Band};
 /// Summarize a run: env steps, policy interactions, success, planner share,
 /// planner outcomes by status, the distribution of planner-action durations
 /// `H`, updates per env step and throughput, overall and in blocks of env
-/// steps; draw the `H` histogram and the planner share over training. Reads
-/// the run directory only; figures go to `--out`.
+/// steps, and where the training episodes end (the task's metrics, and the
+/// failures that left a metric unchanged); draw the `H` histogram and the
+/// planner share over training. Reads the run directory only; figures go to
+/// `--out`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The run directory (holds `episodes.jsonl` and `eval.jsonl`, or, when
@@ -52,7 +55,15 @@ struct Totals {
     /// Task metrics over the episodes (serialized as their sums).
     task_at_start: MetricMeans,
     task_at_end: MetricMeans,
+    /// By task metric: the failed episodes that ended with it within
+    /// [`UNCHANGED`] of its value after the reset (for a pusher's
+    /// `object_goal_distance`: the object was never moved).
+    failed_unchanged: BTreeMap<String, u64>,
 }
+
+/// How far a task metric may move over an episode and still count as
+/// unchanged: 5 mm, for the distances the tasks report in metres.
+const UNCHANGED: f64 = 0.005;
 
 impl Totals {
     fn add(&mut self, e: &EpisodeRecord) {
@@ -71,6 +82,13 @@ impl Totals {
             .add(e.task_at_start.iter().map(|(k, v)| (k, *v)));
         self.task_at_end
             .add(e.task_at_end.iter().map(|(k, v)| (k, *v)));
+        for (name, end) in &e.task_at_end {
+            let count = self.failed_unchanged.entry(name.clone()).or_default();
+            let start = e.task_at_start.get(name).copied().unwrap_or(f64::NAN);
+            if !e.success && (end - start).abs() < UNCHANGED {
+                *count += 1;
+            }
+        }
     }
 
     fn share(n: u64, d: u64) -> f64 {
@@ -356,6 +374,35 @@ fn print_tables(
             cells.join(" | ")
         );
     }
+    println!(
+        "\n## How training episodes end (share of the block's episodes; \"unchanged\": failed with the metric within {UNCHANGED} of its value after the reset)\n"
+    );
+    println!(
+        "| env steps | succeeded | failed | {} |\n|---|---|---|{}",
+        names
+            .iter()
+            .map(|n| format!("failed, {n} unchanged"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(names.len())
+    );
+    for (b, t) in blocks {
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| {
+                let unchanged = t.failed_unchanged.get(n.as_str()).copied().unwrap_or(0);
+                pct(Totals::share(unchanged, t.episodes))
+            })
+            .collect();
+        println!(
+            "| {}–{} | {} | {} | {} |",
+            human_steps((b * block) as f64),
+            human_steps(((b + 1) * block) as f64),
+            pct(t.success_rate()),
+            pct(Totals::share(t.episodes - t.successes, t.episodes)),
+            cells.join(" | ")
+        );
+    }
 }
 
 fn figure<'a>(
@@ -390,5 +437,31 @@ fn figure<'a>(
             }),
             series(2, "training success", &|t| t.success_rate()),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn episode(success: bool, start: f64, end: f64) -> EpisodeRecord {
+        let mut e = EpisodeRecord {
+            success,
+            ..EpisodeRecord::default()
+        };
+        e.task_at_start.insert("object_goal_distance".into(), start);
+        e.task_at_end.insert("object_goal_distance".into(), end);
+        e
+    }
+
+    #[test]
+    fn a_failed_episode_counts_as_unchanged_only_within_the_tolerance() {
+        let mut t = Totals::default();
+        t.add(&episode(false, 0.120, 0.118)); // failed, moved 2 mm: unchanged
+        t.add(&episode(false, 0.120, 0.080)); // failed, moved 4 cm
+        t.add(&episode(true, 0.120, 0.120)); // succeeded: not a failure
+        t.add(&episode(false, 0.120, 0.120 + 2.0 * UNCHANGED));
+        assert_eq!(t.episodes, 4);
+        assert_eq!(t.failed_unchanged["object_goal_distance"], 1);
     }
 }
