@@ -269,10 +269,15 @@ const Y_LABEL_AREA: u32 = 60;
 /// Height (px) of one legend entry under a chart.
 const LEGEND_ROW: u32 = 24;
 
+/// The bands that have a legend entry: those with a label.
+fn labelled(bands: &[Band]) -> impl Iterator<Item = &Band> {
+    bands.iter().filter(|b| !b.label.is_empty())
+}
+
 /// Height (px) of the legend strip that [`draw_bands`] puts under its chart:
 /// a row per labelled band, none when no band has a label.
 fn legend_height(bands: &[Band]) -> u32 {
-    let labelled = bands.iter().filter(|b| !b.label.is_empty()).count() as u32;
+    let labelled = labelled(bands).count() as u32;
     if labelled == 0 {
         0
     } else {
@@ -366,8 +371,7 @@ where
     DB::ErrorType: 'static,
 {
     let x = (CHART_MARGIN + Y_LABEL_AREA) as i32;
-    let labelled = bands.iter().filter(|b| !b.label.is_empty());
-    for (row, band) in labelled.enumerate() {
+    for (row, band) in labelled(bands).enumerate() {
         let c = colour(band.colour);
         let y = row as i32 * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2;
         area.draw(&PathElement::new(

@@ -207,6 +207,15 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// The env steps of block `b` of `block` env steps, as "100k–150k".
+fn block_range(b: u64, block: u64) -> String {
+    format!(
+        "{}–{}",
+        human_steps((b * block) as f64),
+        human_steps(((b + 1) * block) as f64)
+    )
+}
+
 fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
@@ -321,9 +330,8 @@ fn print_tables(
         let wall = t.wall_time_s - wall_before;
         wall_before = t.wall_time_s;
         println!(
-            "| {}–{} | {} | {} | {} | {} | {} | {:.2} | {:.3} | {:.1} |",
-            human_steps((b * block) as f64),
-            human_steps(((b + 1) * block) as f64),
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.3} | {:.1} |",
+            block_range(*b, block),
             t.episodes,
             pct(t.success_rate()),
             pct(t.planner_share()),
@@ -367,12 +375,7 @@ fn print_tables(
             .iter()
             .map(|n| format!("{:.3} → {:.3}", mean(&start, n), mean(&end, n)))
             .collect();
-        println!(
-            "| {}–{} | {} |",
-            human_steps((b * block) as f64),
-            human_steps(((b + 1) * block) as f64),
-            cells.join(" | ")
-        );
+        println!("| {} | {} |", block_range(*b, block), cells.join(" | "));
     }
     println!(
         "\n## How training episodes end (share of the block's episodes; \"unchanged\": failed with the metric within {UNCHANGED} of its value after the reset)\n"
@@ -395,9 +398,8 @@ fn print_tables(
             })
             .collect();
         println!(
-            "| {}–{} | {} | {} | {} |",
-            human_steps((b * block) as f64),
-            human_steps(((b + 1) * block) as f64),
+            "| {} | {} | {} | {} |",
+            block_range(*b, block),
             pct(t.success_rate()),
             pct(Totals::share(t.episodes - t.successes, t.episodes)),
             cells.join(" | ")
