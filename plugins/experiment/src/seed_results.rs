@@ -33,6 +33,31 @@ pub fn human_steps(x: f64) -> String {
     }
 }
 
+/// `m ± sd` env steps over `n` values, both in the unit [`human_steps`]
+/// picks for `m` (a spread of 32 steps around 260k reads "260k ± 0k", not
+/// "260k ± 32"); the mean alone for a single value, which has no spread.
+///
+/// ```
+/// use waymaker_experiment::seed_results::human_steps_pm;
+/// assert_eq!(human_steps_pm(260_000.0, 32.0, 2), "260k ± 0k");
+/// assert_eq!(human_steps_pm(193_000.0, 64_000.0, 4), "193k ± 64k");
+/// assert_eq!(human_steps_pm(1_250_000.0, 50_000.0, 3), "1.25M ± 0.05M");
+/// assert_eq!(human_steps_pm(260_000.0, 0.0, 1), "260k");
+/// ```
+pub fn human_steps_pm(m: f64, sd: f64, n: usize) -> String {
+    if n <= 1 {
+        return human_steps(m);
+    }
+    let spread = if m >= 1e6 {
+        format!("{:.2}M", sd / 1e6)
+    } else if m >= 1e3 {
+        format!("{:.0}k", sd / 1e3)
+    } else {
+        format!("{sd:.0}")
+    };
+    format!("{} ± {spread}", human_steps(m))
+}
+
 /// The evaluation curve of one run: one entry per evaluation.
 #[derive(Clone, Debug, Default)]
 pub struct EvalCurve {
@@ -494,9 +519,8 @@ pub fn summary_table(tasks: &[TaskRuns], block: f64) -> String {
                     .collect();
                 out += &match mean_std(&reached) {
                     Some((m, sd)) => format!(
-                        " {} ± {} ({}/{}) |",
-                        human_steps(m),
-                        human_steps(sd),
+                        " {} ({}/{}) |",
+                        human_steps_pm(m, sd, reached.len()),
                         reached.len(),
                         c.runs.len()
                     ),
