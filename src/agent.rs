@@ -11,6 +11,12 @@ use crate::{Result, SeededRng};
 /// Scalar training metrics, by name (e.g. `"critic_loss"`).
 pub type Metrics = BTreeMap<String, f64>;
 
+/// The metric under which [`Agent::update`] reports how many gradient steps
+/// it ran, for an agent that may run more than one per call (SAC with
+/// `updates_per_step > 1`); an update that does not report it counts as
+/// one.
+pub const GRADIENT_STEPS: &str = "gradient_steps";
+
 /// One semi-MDP transition `(s, a, r, s', done, H)`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Transition {
@@ -45,7 +51,8 @@ pub trait Agent: Send {
     /// non-finite value, zero duration) is an error.
     fn observe(&mut self, transition: Transition) -> Result<()>;
     /// Performs the scheduled learning updates; returns metrics when any
-    /// update ran.
+    /// update ran, with their number under [`GRADIENT_STEPS`] when it can be
+    /// more than one.
     fn update(&mut self) -> Result<Option<Metrics>>;
     /// Writes the whole agent state (atomically) under `dir`.
     fn save(&self, dir: &Path) -> Result<()>;

@@ -57,7 +57,9 @@ pub mod validity;
 
 pub use action_mapping::ActionMapping;
 pub use action_space::{ActionSpace, ActionSpaceConfig};
-pub use agent::{Agent, AgentConfig, AgentContext, Metrics, RandomAgent, Transition};
+pub use agent::{
+    Agent, AgentConfig, AgentContext, Metrics, RandomAgent, Transition, GRADIENT_STEPS,
+};
 pub use augmented_env::{
     AugmentedEnv, AugmentedEnvBuilder, AugmentedEnvSettings, AugmentedInfo, AugmentedStep,
     ExecutedSample, InvalidTargetHandling, PlannerFailureHandling, RewardAggregation,

@@ -204,3 +204,34 @@ fn sac_training_resumes_exactly() {
     assert!(a.len() > 12);
     assert_eq!(a, b);
 }
+
+/// An episode's `updates` counts gradient steps, not update calls: with
+/// `updates_per_step = k` and no trajectory reuse, every action stored after
+/// the warm-up adds `k` of them.
+#[test]
+fn episode_updates_count_gradient_steps() {
+    std::hint::black_box((
+        waymaker_sac::SacConfig::default(),
+        waymaker_timing::TrapezoidalConfig::default(),
+    ));
+    for k in [1u64, 2] {
+        let toml = POINT_SAC
+            .replace("[trajectory_reuse]\nmax_segments = 4\n", "")
+            .replace("total_env_steps = 1200", "total_env_steps = 2000")
+            .replace(
+                "learning_starts = 200",
+                &format!("learning_starts = 200\nupdates_per_step = {k}.0"),
+            );
+        let config = ExperimentConfig::from_toml_str(&toml, "point-sac.toml").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        Trainer::new(config, 1, dir.path())
+            .unwrap()
+            .run(&mut ())
+            .unwrap();
+        let rows = episodes(dir.path());
+        let actions: u64 = rows.iter().map(|r| r.episode_actions).sum();
+        let updates: u64 = rows.iter().map(|r| r.updates).sum();
+        assert!(actions > 300, "{actions} actions");
+        assert_eq!(updates, k * (actions - 200), "updates_per_step = {k}");
+    }
+}

@@ -396,7 +396,7 @@ impl Trainer {
             straight_line_ratio: straight as f64 / planned.max(1) as f64,
             planner_failures: delta.planner_failures,
             planner: PlannerUsage::from_counters(&delta),
-            updates: stats.count(),
+            updates: time.gradient_steps,
             agent: stats.means(),
             planning_time_s,
             env_time_s: time.env_s,
@@ -481,14 +481,18 @@ struct EpisodeTimes {
     act_s: f64,
     env_s: f64,
     update_s: f64,
+    /// Gradient steps the agent's updates ran.
+    gradient_steps: u64,
 }
 
 impl EpisodeTimes {
-    /// Lets `agent` update if one is due, timing it; its statistics go to
-    /// `stats`.
+    /// Lets `agent` update if one is due, timing it and counting its
+    /// gradient steps; its other statistics go to `stats`.
     fn update(&mut self, agent: &mut dyn Agent, stats: &mut MetricMeans) -> Result<()> {
         let clock = Instant::now();
-        if let Some(update) = agent.update()? {
+        if let Some(mut update) = agent.update()? {
+            let steps = update.remove(waymaker::GRADIENT_STEPS).unwrap_or(1.0);
+            self.gradient_steps += steps as u64;
             stats.add(update);
         }
         self.update_s += clock.elapsed().as_secs_f64();

@@ -60,7 +60,8 @@ struct CriticOutputs {
 
 impl Sac {
     /// Runs `n` gradient updates now, whatever the schedule (the replay
-    /// buffer must not be empty); returns the metrics of the last one.
+    /// buffer must not be empty); returns the metrics of the last one, and
+    /// `n` under [`waymaker::GRADIENT_STEPS`].
     pub fn train_steps(&mut self, n: usize) -> Result<Option<Metrics>> {
         if self.buffer.is_empty() {
             return Err(Error::InvalidInput(
@@ -75,7 +76,7 @@ impl Sac {
             None => Ok(None),
             Some(stats) => {
                 let values = host(&stats.values);
-                let metrics: Metrics = STAT_NAMES
+                let mut metrics: Metrics = STAT_NAMES
                     .iter()
                     .zip(values)
                     .map(|(k, v)| (k.to_string(), f64::from(v)))
@@ -83,6 +84,7 @@ impl Sac {
                 if metrics.values().any(|v| !v.is_finite()) {
                     return Err(Error::Backend(format!("SAC update diverged: {metrics:?}")));
                 }
+                metrics.insert(waymaker::GRADIENT_STEPS.to_string(), n as f64);
                 Ok(Some(metrics))
             }
         }
