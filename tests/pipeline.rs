@@ -179,15 +179,20 @@ fn episodes(dir: &std::path::Path) -> Vec<EpisodeRecord> {
     rows
 }
 
-/// SAC with planner actions and trajectory reuse: a run interrupted and
-/// resumed from its checkpoint equals an uninterrupted run.
-#[test]
-fn sac_training_resumes_exactly() {
-    // Link the SAC and timing plugins so their typetag registrations exist.
+/// Links the SAC and timing plugins so that their typetag registrations
+/// exist.
+fn link_sac_and_timing() {
     std::hint::black_box((
         waymaker_sac::SacConfig::default(),
         waymaker_timing::TrapezoidalConfig::default(),
     ));
+}
+
+/// SAC with planner actions and trajectory reuse: a run interrupted and
+/// resumed from its checkpoint equals an uninterrupted run.
+#[test]
+fn sac_training_resumes_exactly() {
+    link_sac_and_timing();
     let config = || ExperimentConfig::from_toml_str(POINT_SAC, "point-sac.toml").unwrap();
     let whole = tempfile::tempdir().unwrap();
     Trainer::new(config(), 1, whole.path())
@@ -210,10 +215,7 @@ fn sac_training_resumes_exactly() {
 /// the warm-up adds `k` of them.
 #[test]
 fn episode_updates_count_gradient_steps() {
-    std::hint::black_box((
-        waymaker_sac::SacConfig::default(),
-        waymaker_timing::TrapezoidalConfig::default(),
-    ));
+    link_sac_and_timing();
     for k in [1u64, 2] {
         let toml = POINT_SAC
             .replace("[trajectory_reuse]\nmax_segments = 4\n", "")

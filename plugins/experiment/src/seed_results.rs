@@ -24,9 +24,15 @@ pub struct Band {
 
 /// `1234567` as `1.23M`.
 pub fn human_steps(x: f64) -> String {
-    if x >= 1e6 {
+    steps_in_unit_of(x, x)
+}
+
+/// `x` env steps in the unit (M, k or none) that [`human_steps`] picks for
+/// `scale`.
+fn steps_in_unit_of(x: f64, scale: f64) -> String {
+    if scale >= 1e6 {
         format!("{:.2}M", x / 1e6)
-    } else if x >= 1e3 {
+    } else if scale >= 1e3 {
         format!("{:.0}k", x / 1e3)
     } else {
         format!("{x:.0}")
@@ -48,14 +54,7 @@ pub fn human_steps_pm(m: f64, sd: f64, n: usize) -> String {
     if n <= 1 {
         return human_steps(m);
     }
-    let spread = if m >= 1e6 {
-        format!("{:.2}M", sd / 1e6)
-    } else if m >= 1e3 {
-        format!("{:.0}k", sd / 1e3)
-    } else {
-        format!("{sd:.0}")
-    };
-    format!("{} ± {spread}", human_steps(m))
+    format!("{} ± {}", human_steps(m), steps_in_unit_of(sd, m))
 }
 
 /// The evaluation curve of one run: one entry per evaluation.
